@@ -1,14 +1,21 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+#![no_std]
+#![doc = include_str!("../README.md")]
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+mod cascade;
+mod dob;
+mod error;
+mod estimator;
+mod pi;
+mod real;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use cascade::{Cascade, CascadeInput, CascadeOutput, CascadeState, Mode};
+pub use dob::{DisturbanceObserver, DobState};
+pub use error::{Error, Param};
+pub use estimator::{AccelerationEstimator, Biquad, EstimatorInput, EstimatorState, Observer};
+pub use pi::{
+    AntiWindup, DifferentiatorState, ModifiedPi, PiInput, PiOutput, PiState, PositionP,
+    SpeedDifferentiator,
+};
+pub use real::Real;
