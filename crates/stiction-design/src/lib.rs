@@ -1,14 +1,15 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod discretize;
+pub mod error;
+pub mod linalg;
+pub mod optimum;
+pub mod plant;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use error::DesignError;
+pub use optimum::{
+    DampingOptimum, FreeParameter, LoopMode, Tuning, characteristic_polynomial, normalized,
+    table_one,
+};
+pub use plant::{Drive, ZohPlant};
