@@ -19,3 +19,6 @@ pub use pi::{
     SpeedDifferentiator,
 };
 pub use real::Real;
+
+#[cfg(test)]
+mod tests;

@@ -224,7 +224,10 @@ impl<F: Real> ModifiedPi<F> {
         };
         if let AntiWindup::Clamp = self.anti_windup {
             let zero = F::ZERO;
-            if (unlimited > limit && increment > zero) || (unlimited < -limit && increment < zero) {
+            // A non-finite increment is never skipped: it must reach the output.
+            let push_up = unlimited > limit && increment > zero;
+            let push_down = unlimited < -limit && increment < zero;
+            if increment.is_finite() && (push_up || push_down) {
                 integral = state.integral;
                 unlimited = integral + rest;
             }
