@@ -143,7 +143,11 @@ fn pi_non_finite_passes<F: Real>() {
     ] {
         for limit in [None, Some(f::<F>(1.0))] {
             let pi = ModifiedPi::try_new(f::<F>(0.5), f(1.0), f(1.0), limit, aw).unwrap();
-            for bad in [F::ONE / F::ZERO, -(F::ONE / F::ZERO), F::ZERO / F::ZERO] {
+            for bad in [
+                F::from_f64(f64::INFINITY),
+                -(F::from_f64(f64::INFINITY)),
+                F::from_f64(f64::NAN),
+            ] {
                 for which in 0..4 {
                     let mut x = [F::ZERO; 4];
                     x[which] = bad;
@@ -351,8 +355,8 @@ fn cascade_order<F: Real>() {
 both!(cascade_order_hand, cascade_order);
 
 fn errors<F: Real>() {
-    let nan = F::ZERO / F::ZERO;
-    let inf = F::ONE / F::ZERO;
+    let nan = F::from_f64(f64::NAN);
+    let inf = F::from_f64(f64::INFINITY);
     let one = F::ONE;
     let zero = F::ZERO;
     let neg = -F::ONE;
