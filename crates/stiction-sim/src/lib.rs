@@ -1,14 +1,18 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod engine;
+pub mod error;
+pub mod friction;
+pub mod hybrid;
+mod ode;
+pub mod plant;
+pub mod signal;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use engine::{Controller, Engine, EngineConfig, Measurement, Noise, Trace};
+pub use error::{ParamError, SimError};
+pub use friction::{CoulombViscous, Friction, FrictionModel, Karnopp, LuGre, NoFriction, Stribeck};
+pub use hybrid::{FrictionMode, Hybrid, IntegratorConfig, PlantState};
+pub use plant::{Cogging, InitialState, Plant};
+pub use signal::Signal;

@@ -1,0 +1,313 @@
+//! The sampled-data engine: plant + friction between samples, a controller called once per sample.
+//!
+//! Timing (MODEL.md "Conventions"): at `t = kT` the engine samples the position `am[k]`, forms
+//! `wm[k] = (TB/T)(am[k] - am[k-1])` with `am[-1] = am[0]`, evaluates the reference at `kT`, calls
+//! the controller, and holds its output `m1R[k]` (limited by the plant's torque limit) over
+//! `[kT, (k+1)T)`. With `computation_delay` the output of sample `k` is applied over
+//! `[(k+1)T, (k+2)T)` instead (`m1R[-1] = 0`). The run starts at rest and stuck unless an
+//! [`InitialState`] says otherwise.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::error::{ParamError, SimError, positive};
+use crate::friction::{Friction, FrictionModel};
+use crate::hybrid::{FrictionMode, Hybrid, IntegratorConfig};
+use crate::plant::{InitialState, Plant};
+use crate::signal::Signal;
+
+/// What the controller sees at sample `k`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Sample index `k`.
+    pub k: usize,
+    /// Sample time `t = kT` in s.
+    pub t: f64,
+    /// Reference at `kT` (`aR` in position mode, `wR` in speed mode; the engine does not care).
+    pub reference: f64,
+    /// Measured position `am[k]`: `a(kT)` plus noise, quantized to the encoder quantum if configured.
+    pub position: f64,
+    /// Measured speed `wm[k] = (TB/T)(am[k] - am[k-1])`, eq. (1), `wm[0] = 0`.
+    pub speed: f64,
+    /// Ideal measured acceleration torque `mam = m1 - mf - m2 - m_cog = TM dw/dt` at `kT`
+    /// (0 while stuck).
+    pub accel_torque: f64,
+}
+
+/// A digital controller called once per sampling time.
+pub trait Controller {
+    /// Torque reference `m1R[k]` from the measurement at sample `k`.
+    fn update(&mut self, m: &Measurement) -> f64;
+    /// Names of the reported channels (its breakdown), fixed for the controller's life.
+    fn channels(&self) -> &[&'static str] {
+        &[]
+    }
+    /// Writes the breakdown of the last update into `out` (`out.len() == channels().len()`).
+    fn report(&self, out: &mut [f64]) {
+        let _ = out;
+    }
+}
+
+/// Gaussian position-measurement noise with a fixed seed (ChaCha8, deterministic).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Noise {
+    /// Standard deviation, per-unit position, `>= 0`.
+    pub std_dev: f64,
+    /// Seed of the generator.
+    pub seed: u64,
+}
+
+/// Engine settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EngineConfig {
+    /// Sampling time `T` in s, `> 0`. Default 1 ms (the project's).
+    pub sample_time: f64,
+    /// Integrator accuracy.
+    pub integrator: IntegratorConfig,
+    /// Apply the output one sample late. Default `false`.
+    pub computation_delay: bool,
+    /// Encoder quantum (per-unit position), `> 0`: `am = quantum * round(a / quantum)`. Default none.
+    pub encoder_quantum: Option<f64>,
+    /// Measurement noise added to `a` before quantization. Default none.
+    pub noise: Option<Noise>,
+    /// Initial plant state. Default: at rest, zero.
+    pub initial: InitialState,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        Self {
+            sample_time: 1e-3,
+            integrator: IntegratorConfig::default(),
+            computation_delay: false,
+            encoder_quantum: None,
+            noise: None,
+            initial: InitialState::default(),
+        }
+    }
+}
+
+impl EngineConfig {
+    /// Checks every parameter once.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("engine.sample_time", self.sample_time)?;
+        self.integrator.validate()?;
+        if let Some(q) = self.encoder_quantum {
+            positive("engine.encoder_quantum", q)?;
+        }
+        if let Some(n) = self.noise {
+            crate::error::non_negative("engine.noise.std_dev", n.std_dev)?;
+        }
+        self.initial.validate()?;
+        Ok(())
+    }
+}
+
+/// Per-sample record of a run (columns of equal length `n + 1`, sample `k` at `t = kT`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// Sampling time `T` in s.
+    pub sample_time: f64,
+    /// `t = kT`, s.
+    pub t: Vec<f64>,
+    /// Reference at `kT`.
+    pub reference: Vec<f64>,
+    /// True position `a(kT)`.
+    pub position: Vec<f64>,
+    /// Measured position `am[k]`.
+    pub position_measured: Vec<f64>,
+    /// True speed `w(kT)`.
+    pub speed: Vec<f64>,
+    /// Measured speed `wm[k]`.
+    pub speed_measured: Vec<f64>,
+    /// Torque reference applied over `[kT, (k+1)T)` (after delay and limit).
+    pub torque_ref: Vec<f64>,
+    /// Motor torque `m1(kT)`.
+    pub torque: Vec<f64>,
+    /// Friction torque `mf(kT)` (while stuck: the balancing torque).
+    pub friction: Vec<f64>,
+    /// Load torque `m2(kT)`.
+    pub load: Vec<f64>,
+    /// Cogging torque `m_cog(a(kT))`.
+    pub cogging: Vec<f64>,
+    /// Friction mode at `kT` (after any switch exactly at `kT`).
+    pub mode: Vec<FrictionMode>,
+    /// Names of the controller's channels.
+    pub channel_names: Vec<&'static str>,
+    /// Controller channels, row-major: sample `k`, channel `j` at `k * channel_names.len() + j`.
+    pub channels: Vec<f64>,
+    /// Accepted integration steps in the run (diagnostics).
+    pub steps: u64,
+}
+
+impl Trace {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// True if empty.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// The column of channel `name`, if the controller reported it.
+    pub fn channel(&self, name: &str) -> Option<Vec<f64>> {
+        let nc = self.channel_names.len();
+        let j = self.channel_names.iter().position(|n| *n == name)?;
+        Some(self.channels.iter().skip(j).step_by(nc).copied().collect())
+    }
+
+    fn with_capacity(n: usize, names: &[&'static str], sample_time: f64) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            sample_time,
+            t: v(),
+            reference: v(),
+            position: v(),
+            position_measured: v(),
+            speed: v(),
+            speed_measured: v(),
+            torque_ref: v(),
+            torque: v(),
+            friction: v(),
+            load: v(),
+            cogging: v(),
+            mode: Vec::with_capacity(n),
+            channel_names: names.to_vec(),
+            channels: vec![0.0; n * names.len()],
+            steps: 0,
+        }
+    }
+}
+
+/// Plant + friction model + settings, validated once; runs controllers.
+#[derive(Clone, Debug)]
+pub struct Engine<F: Friction = FrictionModel> {
+    plant: Plant,
+    friction: F,
+    config: EngineConfig,
+}
+
+impl<F: Friction> Engine<F> {
+    /// Validates and builds the engine.
+    pub fn new(plant: Plant, friction: F, config: EngineConfig) -> Result<Self, ParamError> {
+        plant.validate()?;
+        friction.validate()?;
+        config.validate()?;
+        Ok(Self {
+            plant,
+            friction,
+            config,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+    /// The friction model.
+    pub fn friction(&self) -> &F {
+        &self.friction
+    }
+    /// The settings.
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// Runs `controller` against `reference` over `[0, duration]`: samples `k = 0..=n` with
+    /// `n = ceil(duration / T)` (a duration within 1e-9 T of a multiple of T counts as that multiple).
+    /// Stops with an error naming the time if an output or a state becomes non-finite; nothing
+    /// non-finite is recorded.
+    pub fn run<C: Controller + ?Sized>(
+        &self,
+        controller: &mut C,
+        reference: &Signal,
+        duration: f64,
+    ) -> Result<Trace, SimError> {
+        positive("run.duration", duration)?;
+        reference.validate("run.reference")?;
+        let dt = self.config.sample_time;
+        let n = (duration / dt - 1e-9).ceil().max(0.0) as usize;
+        let names = controller.channels().to_vec();
+        let nc = names.len();
+        let mut trace = Trace::with_capacity(n + 1, &names, dt);
+        let mut hybrid = Hybrid::new(&self.plant, &self.friction, self.config.integrator)?;
+        let mut state = hybrid.initial_state(&self.config.initial, 0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.config.noise.map_or(0, |n| n.seed));
+        let normal = match self.config.noise {
+            Some(n) if n.std_dev > 0.0 => Some(Normal::new(0.0, n.std_dev).map_err(|_| {
+                ParamError::new("engine.noise.std_dev", "finite and >= 0", n.std_dev)
+            })?),
+            _ => None,
+        };
+        let tb_over_t = self.plant.tb / dt;
+        let mut am_prev = f64::NAN;
+        let mut pending = 0.0; // output waiting one sample when computation_delay is on
+        for k in 0..=n {
+            let t = k as f64 * dt;
+            let mut am = state.a;
+            if let Some(nd) = &normal {
+                am += nd.sample(&mut rng);
+            }
+            if let Some(q) = self.config.encoder_quantum {
+                am = q * (am / q).round();
+            }
+            let wm = if k == 0 {
+                0.0
+            } else {
+                tb_over_t * (am - am_prev)
+            };
+            am_prev = am;
+            let m2 = self.plant.load.value(t);
+            let cog = self.plant.cogging_torque(state.a);
+            let mf = hybrid.friction_torque(t, &state);
+            let ma = state.m1 - mf - m2 - cog;
+            let meas = Measurement {
+                k,
+                t,
+                reference: reference.value(t),
+                position: am,
+                speed: wm,
+                accel_torque: ma,
+            };
+            let out = controller.update(&meas);
+            if !out.is_finite() {
+                return Err(SimError::NonFinite {
+                    what: "controller output",
+                    time: t,
+                });
+            }
+            let row = &mut trace.channels[k * nc..(k + 1) * nc];
+            controller.report(row);
+            if !row.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFinite {
+                    what: "controller channel",
+                    time: t,
+                });
+            }
+            let applied = if self.config.computation_delay {
+                core::mem::replace(&mut pending, out)
+            } else {
+                out
+            };
+            let u = self.plant.limit(applied);
+            trace.t.push(t);
+            trace.reference.push(meas.reference);
+            trace.position.push(state.a);
+            trace.position_measured.push(am);
+            trace.speed.push(state.w);
+            trace.speed_measured.push(wm);
+            trace.torque_ref.push(u);
+            trace.torque.push(state.m1);
+            trace.friction.push(mf);
+            trace.load.push(m2);
+            trace.cogging.push(cog);
+            trace.mode.push(state.mode);
+            if k < n {
+                hybrid.advance(&mut state, u, t, (k + 1) as f64 * dt)?;
+            }
+        }
+        trace.steps = hybrid.steps;
+        Ok(trace)
+    }
+}

@@ -1,0 +1,464 @@
+//! Friction models behind one trait, [`Friction`], and a run-time choice, [`FrictionModel`].
+//!
+//! Sign convention: friction torque `mf` opposes the speed `w`; it enters `TM dw/dt = m1 - mf - m2`.
+//! All torques per-unit, speeds per-unit.
+//!
+//! Static models (`NoFriction`, [`CoulombViscous`], [`Karnopp`], [`Stribeck`]) give the slip friction
+//! as a function of speed on a *branch* (forward `+1` or backward `-1`), and a breakaway level `mS`
+//! for the stick mode (`w = 0` exactly while `|m1 - m2 - m_cog| <= mS`). The integrator uses the branch
+//! function also slightly beyond `w = 0` while it locates the event where `w` reaches 0, so every branch
+//! is a smooth function of `w`.
+//!
+//! The dynamic model [`LuGre`] has no stick mode; it has an internal bristle state instead.
+//!
+//! Defaults are the project's, not the paper's (the paper gives no parameter values).
+
+use crate::error::{ParamError, finite, non_negative, positive};
+
+/// What the integrator needs from a friction model.
+pub trait Friction {
+    /// Checks every parameter once.
+    fn validate(&self) -> Result<(), ParamError>;
+    /// Breakaway (static) torque `mS` of the stick mode, `None` if the model has no stick mode.
+    fn breakaway(&self) -> Option<f64>;
+    /// Slip friction on the branch `direction` (`+1.0` forward, `-1.0` backward) at speed `w`.
+    /// Must be smooth in `w` around 0 on each branch.
+    fn slip(&self, w: f64, direction: f64) -> f64;
+    /// Steady-state sliding friction against speed (`0` at `w = 0`): the friction curve.
+    fn steady_state(&self, w: f64) -> f64 {
+        if w == 0.0 {
+            0.0
+        } else {
+            self.slip(w, w.signum())
+        }
+    }
+    /// The dynamic LuGre parameters if this is a dynamic model.
+    fn lugre(&self) -> Option<&LuGre> {
+        None
+    }
+}
+
+/// No friction: `mf = 0`, no stick mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NoFriction;
+
+impl Friction for NoFriction {
+    fn validate(&self) -> Result<(), ParamError> {
+        Ok(())
+    }
+    fn breakaway(&self) -> Option<f64> {
+        None
+    }
+    #[inline]
+    fn slip(&self, _w: f64, _direction: f64) -> f64 {
+        0.0
+    }
+}
+
+/// Coulomb + viscous friction with stick at `mS = mC`.
+///
+/// Slip: `mf = sign(w) mC + kv w`. Stick: `w = 0` while `|m1 - m2 - m_cog| <= mC`, friction balances the
+/// net torque. Ranges: `coulomb >= 0`, `viscous >= 0`. Defaults: `mC = 0.07`, `kv = 0.01`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoulombViscous {
+    /// Coulomb torque `mC`, per-unit, `>= 0`.
+    pub coulomb: f64,
+    /// Viscous coefficient `kv`, per-unit torque per per-unit speed, `>= 0`.
+    pub viscous: f64,
+}
+
+impl Default for CoulombViscous {
+    fn default() -> Self {
+        Self {
+            coulomb: 0.07,
+            viscous: 0.01,
+        }
+    }
+}
+
+impl Friction for CoulombViscous {
+    fn validate(&self) -> Result<(), ParamError> {
+        non_negative("friction.coulomb_viscous.coulomb", self.coulomb)?;
+        non_negative("friction.coulomb_viscous.viscous", self.viscous)?;
+        Ok(())
+    }
+    fn breakaway(&self) -> Option<f64> {
+        Some(self.coulomb)
+    }
+    #[inline]
+    fn slip(&self, w: f64, direction: f64) -> f64 {
+        direction * self.coulomb + self.viscous * w
+    }
+}
+
+/// Karnopp static + Coulomb + viscous friction (the paper's model), with exact stick.
+///
+/// Slip: `mf = sign(w) mC + kv w`. Stick: `w = 0` while `|m1 - m2 - m_cog| <= mS`; the friction
+/// drops from `mS` to `mC` at breakaway. Karnopp's velocity band is not used: the stick mode is exact.
+/// Ranges: `breakaway >= coulomb >= 0`, `viscous >= 0`. Defaults (the project's): `mS = 0.1`,
+/// `mC = 0.07`, `kv = 0.01`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Karnopp {
+    /// Static (breakaway) torque `mS`, per-unit, `>= coulomb`.
+    pub breakaway: f64,
+    /// Coulomb torque `mC`, per-unit, `>= 0`.
+    pub coulomb: f64,
+    /// Viscous coefficient `kv`, `>= 0`.
+    pub viscous: f64,
+}
+
+impl Default for Karnopp {
+    fn default() -> Self {
+        Self {
+            breakaway: 0.1,
+            coulomb: 0.07,
+            viscous: 0.01,
+        }
+    }
+}
+
+fn check_levels(
+    name_s: &'static str,
+    name_c: &'static str,
+    ms: f64,
+    mc: f64,
+) -> Result<(), ParamError> {
+    non_negative(name_c, mc)?;
+    finite(name_s, ms)?;
+    if ms < mc {
+        return Err(ParamError::new(name_s, ">= the Coulomb torque", ms));
+    }
+    Ok(())
+}
+
+impl Friction for Karnopp {
+    fn validate(&self) -> Result<(), ParamError> {
+        check_levels(
+            "friction.karnopp.breakaway",
+            "friction.karnopp.coulomb",
+            self.breakaway,
+            self.coulomb,
+        )?;
+        non_negative("friction.karnopp.viscous", self.viscous)?;
+        Ok(())
+    }
+    fn breakaway(&self) -> Option<f64> {
+        Some(self.breakaway)
+    }
+    #[inline]
+    fn slip(&self, w: f64, direction: f64) -> f64 {
+        direction * self.coulomb + self.viscous * w
+    }
+}
+
+/// Stribeck curve with exact stick.
+///
+/// Slip: `mf = sign(w) (mC + (mS - mC) exp(-(|w|/wS)^d)) + kv w`, continuous at breakaway
+/// (`mf(0+) = mS`). Stick: `w = 0` while `|m1 - m2 - m_cog| <= mS`.
+/// Ranges: `breakaway >= coulomb >= 0`, `viscous >= 0`, `stribeck_speed > 0`, `exponent > 0`
+/// (`exponent >= 1` keeps each branch differentiable at `w = 0`, which the event location prefers).
+/// Defaults (the project's): `mS = 0.1`, `mC = 0.07`, `kv = 0.01`, `wS = 0.001`, `d = 2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stribeck {
+    /// Static (breakaway) torque `mS`, per-unit, `>= coulomb`.
+    pub breakaway: f64,
+    /// Coulomb torque `mC`, per-unit, `>= 0`.
+    pub coulomb: f64,
+    /// Viscous coefficient `kv`, `>= 0`.
+    pub viscous: f64,
+    /// Stribeck speed `wS`, per-unit speed, `> 0`.
+    pub stribeck_speed: f64,
+    /// Stribeck exponent `d`, `> 0` (2: Gaussian).
+    pub exponent: f64,
+}
+
+impl Default for Stribeck {
+    fn default() -> Self {
+        Self {
+            breakaway: 0.1,
+            coulomb: 0.07,
+            viscous: 0.01,
+            stribeck_speed: 0.001,
+            exponent: 2.0,
+        }
+    }
+}
+
+impl Stribeck {
+    /// The Stribeck level `g(w) = mC + (mS - mC) exp(-(|w|/wS)^d)` (without the viscous part).
+    #[inline]
+    pub fn level(&self, w: f64) -> f64 {
+        let x = w.abs() / self.stribeck_speed;
+        let e = if self.exponent == 2.0 {
+            x * x
+        } else {
+            x.powf(self.exponent)
+        };
+        self.coulomb + (self.breakaway - self.coulomb) * (-e).exp()
+    }
+
+    /// `dg/dw` of [`Stribeck::level`].
+    #[inline]
+    pub fn level_derivative(&self, w: f64) -> f64 {
+        let x = w.abs() / self.stribeck_speed;
+        if x == 0.0 {
+            return 0.0;
+        }
+        let (e, de) = if self.exponent == 2.0 {
+            (x * x, 2.0 * x)
+        } else {
+            let p = x.powf(self.exponent);
+            (p, self.exponent * p / x)
+        };
+        -(self.breakaway - self.coulomb) * (-e).exp() * de / self.stribeck_speed * w.signum()
+    }
+
+    fn validate_named(&self, names: [&'static str; 5]) -> Result<(), ParamError> {
+        check_levels(names[0], names[1], self.breakaway, self.coulomb)?;
+        non_negative(names[2], self.viscous)?;
+        positive(names[3], self.stribeck_speed)?;
+        positive(names[4], self.exponent)?;
+        Ok(())
+    }
+}
+
+impl Friction for Stribeck {
+    fn validate(&self) -> Result<(), ParamError> {
+        self.validate_named([
+            "friction.stribeck.breakaway",
+            "friction.stribeck.coulomb",
+            "friction.stribeck.viscous",
+            "friction.stribeck.stribeck_speed",
+            "friction.stribeck.exponent",
+        ])
+    }
+    fn breakaway(&self) -> Option<f64> {
+        Some(self.breakaway)
+    }
+    #[inline]
+    fn slip(&self, w: f64, direction: f64) -> f64 {
+        direction * self.level(w) + self.viscous * w
+    }
+}
+
+/// LuGre dynamic friction (Canudas de Wit et al. 1995): bristle deflection `z`,
+///
+/// ```text
+/// dz/dt = w - sigma0 |w| z / g(w),     g(w) = mC + (mS - mC) exp(-(|w|/wS)^d)
+/// mf    = sigma0 z + sigma1 dz/dt + sigma2 w
+/// ```
+///
+/// `z` has the unit of per-unit speed times s (position `TB a` in per-unit). In steady sliding
+/// `z = g(w) sign(w) / sigma0`, so `mf = g(w) sign(w) + sigma2 w`: the [`Stribeck`] curve with
+/// `kv = sigma2`. At small torque the shaft does not stick but deflects elastically: pre-sliding
+/// displacement `TB a = z = m / sigma0`. No stick mode.
+///
+/// Ranges: `sigma0 > 0`, `sigma1 >= 0`, `sigma2 >= 0`, Stribeck parameters as in [`Stribeck`]
+/// (`breakaway > 0` since `g > 0` is required). Defaults (the project's): the default
+/// [`Stribeck`] curve, `sigma0 = 1e5` per-unit torque per unit of `z`, `sigma1 = 200 =
+/// 2 sqrt(sigma0 TM)` for `TM = 0.1 s` (critically damps the pre-sliding oscillation of the default
+/// inertia), `sigma2 = kv = 0.01`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LuGre {
+    /// Bristle stiffness `sigma0`, `> 0`.
+    pub sigma0: f64,
+    /// Bristle damping `sigma1`, `>= 0`, per-unit torque per unit of `dz/dt`.
+    pub sigma1: f64,
+    /// The steady-state curve `g(w)` (its `viscous` is ignored) ...
+    pub curve: Stribeck,
+    /// ... and the viscous coefficient `sigma2`, `>= 0`.
+    pub sigma2: f64,
+}
+
+impl Default for LuGre {
+    fn default() -> Self {
+        Self {
+            sigma0: 1e5,
+            sigma1: 200.0,
+            curve: Stribeck::default(),
+            sigma2: 0.01,
+        }
+    }
+}
+
+impl LuGre {
+    /// `dz/dt` for speed `w` and deflection `z`.
+    #[inline]
+    pub fn bristle_rate(&self, w: f64, z: f64) -> f64 {
+        w - self.sigma0 * w.abs() * z / self.curve.level(w)
+    }
+    /// Friction torque for speed `w` and deflection `z`.
+    #[inline]
+    pub fn torque(&self, w: f64, z: f64) -> f64 {
+        self.sigma0 * z + self.sigma1 * self.bristle_rate(w, z) + self.sigma2 * w
+    }
+}
+
+impl Friction for LuGre {
+    fn validate(&self) -> Result<(), ParamError> {
+        positive("friction.lugre.sigma0", self.sigma0)?;
+        non_negative("friction.lugre.sigma1", self.sigma1)?;
+        non_negative("friction.lugre.sigma2", self.sigma2)?;
+        self.curve.validate_named([
+            "friction.lugre.breakaway",
+            "friction.lugre.coulomb",
+            "friction.lugre.viscous",
+            "friction.lugre.stribeck_speed",
+            "friction.lugre.exponent",
+        ])?;
+        positive("friction.lugre.breakaway", self.curve.breakaway)?;
+        Ok(())
+    }
+    fn breakaway(&self) -> Option<f64> {
+        None
+    }
+    /// The steady-state friction (Stribeck curve with `kv = sigma2`); the dynamic torque is [`LuGre::torque`].
+    fn slip(&self, w: f64, direction: f64) -> f64 {
+        direction * self.curve.level(w) + self.sigma2 * w
+    }
+    fn lugre(&self) -> Option<&LuGre> {
+        Some(self)
+    }
+}
+
+/// Run-time choice of the friction model (enum dispatch: no virtual call in the inner loop).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FrictionModel {
+    /// [`NoFriction`].
+    None,
+    /// [`CoulombViscous`].
+    CoulombViscous(CoulombViscous),
+    /// [`Karnopp`] (the project default).
+    Karnopp(Karnopp),
+    /// [`Stribeck`].
+    Stribeck(Stribeck),
+    /// [`LuGre`].
+    LuGre(LuGre),
+}
+
+impl Default for FrictionModel {
+    fn default() -> Self {
+        FrictionModel::Karnopp(Karnopp::default())
+    }
+}
+
+macro_rules! dispatch {
+    ($s:expr, $f:ident => $e:expr) => {
+        match $s {
+            FrictionModel::None => {
+                let $f = &NoFriction;
+                $e
+            }
+            FrictionModel::CoulombViscous($f) => $e,
+            FrictionModel::Karnopp($f) => $e,
+            FrictionModel::Stribeck($f) => $e,
+            FrictionModel::LuGre($f) => $e,
+        }
+    };
+}
+
+impl Friction for FrictionModel {
+    fn validate(&self) -> Result<(), ParamError> {
+        dispatch!(self, f => f.validate())
+    }
+    #[inline]
+    fn breakaway(&self) -> Option<f64> {
+        dispatch!(self, f => f.breakaway())
+    }
+    #[inline]
+    fn slip(&self, w: f64, direction: f64) -> f64 {
+        dispatch!(self, f => f.slip(w, direction))
+    }
+    fn lugre(&self) -> Option<&LuGre> {
+        match self {
+            FrictionModel::LuGre(l) => Some(l),
+            _ => None,
+        }
+    }
+}
+
+impl From<NoFriction> for FrictionModel {
+    fn from(_: NoFriction) -> Self {
+        FrictionModel::None
+    }
+}
+impl From<CoulombViscous> for FrictionModel {
+    fn from(f: CoulombViscous) -> Self {
+        FrictionModel::CoulombViscous(f)
+    }
+}
+impl From<Karnopp> for FrictionModel {
+    fn from(f: Karnopp) -> Self {
+        FrictionModel::Karnopp(f)
+    }
+}
+impl From<Stribeck> for FrictionModel {
+    fn from(f: Stribeck) -> Self {
+        FrictionModel::Stribeck(f)
+    }
+}
+impl From<LuGre> for FrictionModel {
+    fn from(f: LuGre) -> Self {
+        FrictionModel::LuGre(f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stribeck_level_derivative_matches_finite_difference() {
+        for d in [2.0, 1.5, 3.0] {
+            let s = Stribeck {
+                exponent: d,
+                ..Stribeck::default()
+            };
+            for w in [-0.003, -0.0007, 0.0002, 0.001, 0.0025] {
+                let h = 1e-9;
+                let fd = (s.level(w + h) - s.level(w - h)) / (2.0 * h);
+                let an = s.level_derivative(w);
+                assert!((fd - an).abs() <= 1e-5 * an.abs().max(1.0), "d={d} w={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn stribeck_curve_limits() {
+        let s = Stribeck::default();
+        assert_eq!(s.slip(0.0, 1.0), 0.1);
+        assert_eq!(s.slip(0.0, -1.0), -0.1);
+        // far from wS the curve is Coulomb + viscous
+        assert!((s.slip(1.0, 1.0) - (0.07 + 0.01)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_names_parameter_and_constraint() {
+        let e = Karnopp {
+            breakaway: 0.05,
+            ..Karnopp::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.param, "friction.karnopp.breakaway");
+        assert_eq!(
+            e.to_string(),
+            "friction.karnopp.breakaway must be >= the Coulomb torque, got 0.05"
+        );
+        let e = Stribeck {
+            stribeck_speed: 0.0,
+            ..Stribeck::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.param, "friction.stribeck.stribeck_speed");
+        let e = LuGre {
+            sigma0: f64::NAN,
+            ..LuGre::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.constraint, "finite");
+        assert!(FrictionModel::default().validate().is_ok());
+    }
+}

@@ -1,0 +1,658 @@
+//! Exact stick-slip integration of the plant between two instants with a constant input `u`.
+//!
+//! Modes: [`FrictionMode::Stuck`] (speed exactly 0, position constant, `m1` follows its exact
+//! exponential), [`FrictionMode::Forward`] / [`FrictionMode::Backward`] (slip on one branch of the
+//! friction curve, Dormand-Prince 5(4) with error control), [`FrictionMode::Free`] (no friction
+//! model), [`FrictionMode::Dynamic`] (LuGre, Rosenbrock 4(3)). Every mode switch is located inside
+//! the step: breakaway by bisection on the analytic stick solution (or in closed form for a
+//! piecewise-constant load), the slip end `w = 0` by safeguarded Newton iteration on re-integrated
+//! steps, each to [`IntegratorConfig::event_tolerance`]. Integration also stops at every breakpoint
+//! of the load signal.
+
+use crate::error::{ParamError, SimError, positive};
+use crate::friction::{Friction, LuGre};
+use crate::ode;
+use crate::plant::{InitialState, Plant};
+
+/// Friction mode of the plant at an instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FrictionMode {
+    /// `w = 0` exactly, friction balances the net torque (`|m1 - m2 - m_cog| <= mS`).
+    Stuck,
+    /// Slip on the forward branch (`w >= 0`).
+    Forward,
+    /// Slip on the backward branch (`w <= 0`).
+    Backward,
+    /// No friction model (no stick mode).
+    Free,
+    /// Dynamic (LuGre) friction: no stick mode, bristle state instead.
+    Dynamic,
+}
+
+impl FrictionMode {
+    /// Numeric code for tables: Stuck 0, Forward 1, Backward -1, Free 2, Dynamic 3.
+    pub fn code(self) -> i8 {
+        match self {
+            FrictionMode::Stuck => 0,
+            FrictionMode::Forward => 1,
+            FrictionMode::Backward => -1,
+            FrictionMode::Free => 2,
+            FrictionMode::Dynamic => 3,
+        }
+    }
+    fn direction(self) -> f64 {
+        match self {
+            FrictionMode::Forward => 1.0,
+            FrictionMode::Backward => -1.0,
+            _ => 0.0,
+        }
+    }
+}
+
+/// Plant state: motor torque `m1`, speed `w`, position `a`, LuGre bristle deflection `z`, mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantState {
+    /// Motor torque `m1`, per-unit.
+    pub m1: f64,
+    /// Speed `w`, per-unit (exactly 0 while stuck).
+    pub w: f64,
+    /// Position `a`, per-unit.
+    pub a: f64,
+    /// LuGre bristle deflection `z` (0 for static models).
+    pub z: f64,
+    /// Friction mode.
+    pub mode: FrictionMode,
+}
+
+/// Accuracy settings of the integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntegratorConfig {
+    /// Relative tolerance of the local error per step, `> 0`. Default `1e-9`.
+    pub rtol: f64,
+    /// Absolute tolerance (per-unit) of the local error per step, `> 0`. Default `1e-12`.
+    pub atol: f64,
+    /// Fixed step size in s instead of error control (for convergence studies); each interval
+    /// between stops is split into equal steps of at most this size. Default `None`.
+    pub fixed_step: Option<f64>,
+    /// Time tolerance in s of located events (breakaway, `w` reaching 0), `> 0`. Default `1e-12`.
+    pub event_tolerance: f64,
+    /// Maximum number of mode switches inside one call (one sampling interval), `>= 1`. Default 1000.
+    pub max_events_per_sample: u32,
+}
+
+impl Default for IntegratorConfig {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-9,
+            atol: 1e-12,
+            fixed_step: None,
+            event_tolerance: 1e-12,
+            max_events_per_sample: 1000,
+        }
+    }
+}
+
+impl IntegratorConfig {
+    /// Checks every parameter once.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("integrator.rtol", self.rtol)?;
+        positive("integrator.atol", self.atol)?;
+        if let Some(h) = self.fixed_step {
+            positive("integrator.fixed_step", h)?;
+        }
+        positive("integrator.event_tolerance", self.event_tolerance)?;
+        if self.max_events_per_sample == 0 {
+            return Err(ParamError::new(
+                "integrator.max_events_per_sample",
+                ">= 1",
+                0.0,
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The hybrid integrator for one plant and friction model. Holds the step-size memory between calls.
+#[derive(Clone, Debug)]
+pub struct Hybrid<'p, F: Friction> {
+    plant: &'p Plant,
+    friction: &'p F,
+    cfg: IntegratorConfig,
+    breakaway: Option<f64>,
+    lugre: Option<LuGre>,
+    inv_tei: f64,
+    inv_tm: f64,
+    inv_tb: f64,
+    h: f64,
+    events: u32,
+    /// Number of accepted integration steps so far (diagnostics).
+    pub steps: u64,
+}
+
+impl<'p, F: Friction> Hybrid<'p, F> {
+    /// Builds the integrator, validating the plant, the friction model and the settings.
+    pub fn new(
+        plant: &'p Plant,
+        friction: &'p F,
+        cfg: IntegratorConfig,
+    ) -> Result<Self, ParamError> {
+        plant.validate()?;
+        friction.validate()?;
+        cfg.validate()?;
+        Ok(Self {
+            plant,
+            friction,
+            cfg,
+            breakaway: friction.breakaway(),
+            lugre: friction.lugre().copied(),
+            inv_tei: 1.0 / plant.tei,
+            inv_tm: 1.0 / plant.tm,
+            inv_tb: 1.0 / plant.tb,
+            h: plant.tei * 0.1,
+            events: 0,
+            steps: 0,
+        })
+    }
+
+    /// The plant state for an initial condition: `Stuck` if the model can stick, `w = 0` and the net
+    /// torque at `t` is within `mS`; otherwise the slip branch of the sign of `w` (or of the net torque).
+    pub fn initial_state(&self, init: &InitialState, t: f64) -> PlantState {
+        let mut s = PlantState {
+            m1: init.torque,
+            w: init.speed,
+            a: init.position,
+            z: init.bristle,
+            mode: FrictionMode::Free,
+        };
+        s.mode = if self.lugre.is_some() {
+            FrictionMode::Dynamic
+        } else if let Some(ms) = self.breakaway {
+            let net = self.net(t, s.m1, s.a);
+            if s.w > 0.0 || (s.w == 0.0 && net > ms) {
+                FrictionMode::Forward
+            } else if s.w < 0.0 || net < -ms {
+                FrictionMode::Backward
+            } else {
+                FrictionMode::Stuck
+            }
+        } else {
+            FrictionMode::Free
+        };
+        if s.mode != FrictionMode::Dynamic {
+            s.z = 0.0;
+        }
+        s
+    }
+
+    /// Net driving torque `m1 - m2(t) - m_cog(a)`.
+    #[inline]
+    pub fn net(&self, t: f64, m1: f64, a: f64) -> f64 {
+        m1 - self.plant.load.value(t) - self.plant.cogging_torque(a)
+    }
+
+    /// Friction torque `mf` in state `s` at time `t` (while stuck: the balancing torque).
+    pub fn friction_torque(&self, t: f64, s: &PlantState) -> f64 {
+        match s.mode {
+            FrictionMode::Stuck => self.net(t, s.m1, s.a),
+            FrictionMode::Forward | FrictionMode::Backward => {
+                self.friction.slip(s.w, s.mode.direction())
+            }
+            FrictionMode::Free => 0.0,
+            FrictionMode::Dynamic => self.lugre.as_ref().map_or(0.0, |l| l.torque(s.w, s.z)),
+        }
+    }
+
+    /// Advances `s` from `t0` to `t1 > t0` with the constant (already limited) torque reference `u`.
+    pub fn advance(
+        &mut self,
+        s: &mut PlantState,
+        u: f64,
+        t0: f64,
+        t1: f64,
+    ) -> Result<(), SimError> {
+        self.events = 0;
+        let mut t = t0;
+        while t < t1 {
+            // Stop at the load's next non-smooth instant inside the interval.
+            let stop = match self.plant.load.next_breakpoint(t) {
+                Some(b) if b < t1 => b,
+                _ => t1,
+            };
+            while t < stop {
+                t = match s.mode {
+                    FrictionMode::Stuck => self.stuck(s, u, t, stop)?,
+                    FrictionMode::Forward | FrictionMode::Backward | FrictionMode::Free => {
+                        self.slip(s, u, t, stop)?
+                    }
+                    FrictionMode::Dynamic => self.dynamic(s, u, t, stop)?,
+                };
+            }
+            // At a load step the stick condition may change discontinuously.
+            if s.mode == FrictionMode::Stuck && stop < t1 {
+                self.check_breakaway_now(s, stop);
+            }
+            t = stop;
+        }
+        if !(s.m1.is_finite() && s.w.is_finite() && s.a.is_finite() && s.z.is_finite()) {
+            return Err(SimError::NonFinite {
+                what: "plant state",
+                time: t1,
+            });
+        }
+        Ok(())
+    }
+
+    fn count_event(&mut self, t: f64) -> Result<(), SimError> {
+        self.events += 1;
+        if self.events > self.cfg.max_events_per_sample {
+            return Err(SimError::TooManyEvents {
+                limit: self.cfg.max_events_per_sample,
+                time: t,
+            });
+        }
+        Ok(())
+    }
+
+    fn check_breakaway_now(&self, s: &mut PlantState, t: f64) {
+        let ms = self.breakaway.unwrap_or(0.0);
+        let net = self.net(t, s.m1, s.a);
+        if net > ms {
+            s.mode = FrictionMode::Forward;
+        } else if net < -ms {
+            s.mode = FrictionMode::Backward;
+        }
+    }
+
+    /// Stick phase on `[t, end]`: exact solution, breakaway located. Returns the time reached.
+    fn stuck(&mut self, s: &mut PlantState, u: f64, t: f64, end: f64) -> Result<f64, SimError> {
+        let ms = self.breakaway.unwrap_or(0.0);
+        let m10 = s.m1;
+        let c = m10 - u;
+        let tei = self.plant.tei;
+        let load = &self.plant.load;
+        let cog = self.plant.cogging_torque(s.a);
+        let m1_at = |tau: f64| u + c * (-tau / tei).exp();
+        let excess = |tau: f64| (m1_at(tau) - load.value(t + tau) - cog).abs() - ms;
+        let span = end - t;
+        if excess(0.0) > 0.0 {
+            // Already beyond mS (e.g. after a load step): break away at once.
+            self.check_breakaway_now(s, t);
+            if s.mode != FrictionMode::Stuck {
+                self.count_event(t)?;
+                return Ok(t);
+            }
+        }
+        let breakaway = if load.is_piecewise_constant() {
+            // m1 is monotone from m1_0 towards u: it leaves [L - mS, L + mS] through one level.
+            let l = load.value(t) + cog;
+            let target = if c < 0.0 { l + ms } else { l - ms };
+            let ratio = if c == 0.0 { 0.0 } else { (target - u) / c };
+            if ratio > 0.0 && ratio <= 1.0 {
+                let tau = -tei * ratio.ln();
+                if tau <= span {
+                    // Closed form up to rounding; make sure the excess is reached (|net| >= mS).
+                    let mut tau = tau.max(0.0);
+                    let mut k = 0;
+                    while excess(tau) < 0.0 && k < 64 && tau < span {
+                        tau = (tau + self.cfg.event_tolerance * 0.01).min(span);
+                        k += 1;
+                    }
+                    if excess(tau) >= 0.0 { Some(tau) } else { None }
+                } else {
+                    None
+                }
+            } else {
+                None
+            }
+        } else {
+            // Candidate points splitting [0, span] into pieces where the excess is monotone: for an
+            // affine load the net torque (exponential + affine) has at most one extremum, found in
+            // closed form; for a curved load (sine, trapezoid) we subdivide (16 points per interval and
+            // at least 64 per sine period), which is exact unless the net torque pokes above mS and back
+            // within one piece.
+            let mut cands = [0.0f64; 72];
+            let mut n = 0;
+            if load.is_piecewise_linear() {
+                let q = load.derivative(t + 0.5 * span);
+                // d/dtau net = -(c/Tei) e^{-tau/Tei} - q = 0
+                if c != 0.0 {
+                    let e = -q * tei / c;
+                    if e > 0.0 && e < 1.0 {
+                        let tau = -tei * e.ln();
+                        if tau > 0.0 && tau < span {
+                            cands[n] = tau;
+                            n += 1;
+                        }
+                    }
+                }
+            } else {
+                let per = match load {
+                    crate::Signal::Sine { frequency_hz, .. } => {
+                        (span * frequency_hz * 64.0).ceil() as usize
+                    }
+                    _ => 0,
+                };
+                let m = per.clamp(16, 71);
+                for i in 1..m {
+                    cands[n] = span * i as f64 / m as f64;
+                    n += 1;
+                }
+            }
+            cands[n] = span;
+            n += 1;
+            let mut lo = 0.0;
+            let mut found = None;
+            for &cand in &cands[..n] {
+                if excess(cand) >= 0.0 {
+                    // bisection keeps excess(lo) < 0 <= excess(hi)
+                    let mut hi = cand;
+                    while hi - lo > self.cfg.event_tolerance {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if excess(mid) >= 0.0 {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    found = Some(hi);
+                    break;
+                }
+                lo = cand;
+            }
+            found
+        };
+        match breakaway {
+            Some(tau) => {
+                let tb = if tau >= span { end } else { t + tau };
+                s.m1 = m1_at(tau);
+                let net = s.m1 - load.value(tb) - cog;
+                s.mode = if net > 0.0 {
+                    FrictionMode::Forward
+                } else {
+                    FrictionMode::Backward
+                };
+                self.count_event(tb)?;
+                Ok(tb)
+            }
+            None => {
+                s.m1 = m1_at(span);
+                Ok(end)
+            }
+        }
+    }
+
+    #[inline]
+    fn rhs_slip(&self, t: f64, y: &[f64; 3], u: f64, dir: f64) -> [f64; 3] {
+        let m2 = self.plant.load.value(t);
+        let cog = self.plant.cogging_torque(y[2]);
+        let mf = self.friction.slip(y[1], dir);
+        [
+            (u - y[0]) * self.inv_tei,
+            (y[0] - mf - m2 - cog) * self.inv_tm,
+            y[1] * self.inv_tb,
+        ]
+    }
+
+    #[inline]
+    fn error_norm<const N: usize>(&self, y0: &[f64; N], y1: &[f64; N], e: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sc = self.cfg.atol + self.cfg.rtol * y0[i].abs().max(y1[i].abs());
+            let r = e[i] / sc;
+            sum += r * r;
+        }
+        (sum / N as f64).sqrt()
+    }
+
+    /// Next step size within `[t, end]`.
+    #[inline]
+    fn step_size(&self, t: f64, end: f64) -> f64 {
+        let rest = end - t;
+        match self.cfg.fixed_step {
+            Some(hf) => rest / (rest / hf - 1e-9).ceil().max(1.0),
+            None => {
+                // Stretch the last step up to 10 % instead of leaving a sliver.
+                if self.h * 1.1 >= rest { rest } else { self.h }
+            }
+        }
+    }
+
+    /// Slip (or frictionless) phase on `[t, end]` until `end` or until `w` reaches 0.
+    fn slip(&mut self, s: &mut PlantState, u: f64, t0: f64, end: f64) -> Result<f64, SimError> {
+        let dir = s.mode.direction();
+        let events = self.breakaway.is_some() && dir != 0.0;
+        let mut t = t0;
+        let mut y = [s.m1, s.w, s.a];
+        let mut f0 = self.rhs_slip(t, &y, u, dir);
+        while t < end {
+            let h = self.step_size(t, end);
+            if !(h > 1e-15 * t.abs().max(1e-3)) {
+                return Err(SimError::StepUnderflow { time: t });
+            }
+            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, &y, &f0, h);
+            let err = self.error_norm(&y, &out.y, &out.err);
+            if self.cfg.fixed_step.is_none() {
+                if !err.is_finite() {
+                    self.h = h * 0.2;
+                    if !out.y.iter().all(|v| v.is_finite()) && h < 1e-14 {
+                        return Err(SimError::NonFinite {
+                            what: "plant state",
+                            time: t,
+                        });
+                    }
+                    continue;
+                }
+                let fac = (0.9 * err.powf(-0.2)).clamp(0.2, 5.0);
+                if err > 1.0 {
+                    self.h = h * fac.min(0.9);
+                    continue;
+                }
+                // Keep the step memory when this step was shortened by a stop.
+                self.h = next_h(self.h, h, fac);
+            }
+            self.steps += 1;
+            if events && out.y[1] * dir <= 0.0 {
+                let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h, &out.y, &out.f);
+                let te = if tau >= h { t + h } else { t + tau };
+                s.m1 = ye[0];
+                s.w = 0.0;
+                s.a = ye[2];
+                let net = self.net(te, s.m1, s.a);
+                let ms = self.breakaway.unwrap_or(0.0);
+                s.mode = if net.abs() <= ms {
+                    FrictionMode::Stuck
+                } else if net > 0.0 {
+                    FrictionMode::Forward
+                } else {
+                    FrictionMode::Backward
+                };
+                self.count_event(te)?;
+                return Ok(te);
+            }
+            t = if h == end - t { end } else { t + h };
+            y = out.y;
+            f0 = out.f;
+        }
+        s.m1 = y[0];
+        s.w = y[1];
+        s.a = y[2];
+        if dir == 0.0 || !events {
+            // no friction: keep the mode
+        }
+        Ok(end)
+    }
+
+    /// Finds the first `tau` in `(0, h]` where `dir * w` reaches 0, by safeguarded Newton iteration on
+    /// the integrated solution (each evaluation a single DOPRI step of size `tau` from the step start),
+    /// to a bracket width of `event_tolerance`. Returns `tau` and the state there.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_zero_speed(
+        &mut self,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y0: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+        y1: &[f64; 3],
+        f1: &[f64; 3],
+    ) -> (f64, [f64; 3]) {
+        let tol = self.cfg.event_tolerance;
+        let mut lo = 0.0;
+        let mut hi = h;
+        let mut y_hi = *y1;
+        let phi0 = dir * y0[1];
+        let phi1 = dir * y1[1];
+        // secant start (phi0 >= 0 >= phi1)
+        let mut s = if phi0 > phi1 {
+            h * phi0 / (phi0 - phi1)
+        } else {
+            h
+        };
+        let mut dphi_s = dir * f1[1];
+        let _ = dphi_s;
+        for _ in 0..200 {
+            if hi - lo <= tol {
+                break;
+            }
+            if !(s > lo && s < hi) {
+                s = 0.5 * (lo + hi);
+            }
+            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, s);
+            let phi = dir * out.y[1];
+            dphi_s = dir * out.f[1];
+            if phi > 0.0 {
+                lo = s;
+            } else {
+                hi = s;
+                y_hi = out.y;
+            }
+            if hi - lo <= tol {
+                break;
+            }
+            let mut next = if dphi_s != 0.0 {
+                s - phi / dphi_s
+            } else {
+                0.5 * (lo + hi)
+            };
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            } else if (next - s).abs() < 0.5 * tol {
+                // Newton has converged: probe just across the root to close the bracket.
+                next = if phi > 0.0 {
+                    (next + 0.5 * tol).min(0.5 * (s + hi))
+                } else {
+                    (next - 0.5 * tol).max(0.5 * (s + lo))
+                };
+            }
+            s = next;
+        }
+        (hi, y_hi)
+    }
+
+    #[inline]
+    fn rhs_lugre(&self, l: &LuGre, t: f64, y: &[f64; 4], u: f64) -> [f64; 4] {
+        // y = [m1, w, a, zeta = sigma0 z]
+        let w = y[1];
+        let g = l.curve.level(w);
+        let zr = w - w.abs() * y[3] / g;
+        let mf = y[3] + l.sigma1 * zr + l.sigma2 * w;
+        let m2 = self.plant.load.value(t);
+        let cog = self.plant.cogging_torque(y[2]);
+        [
+            (u - y[0]) * self.inv_tei,
+            (y[0] - mf - m2 - cog) * self.inv_tm,
+            w * self.inv_tb,
+            l.sigma0 * zr,
+        ]
+    }
+
+    fn jac_lugre(&self, l: &LuGre, y: &[f64; 4]) -> [[f64; 4]; 4] {
+        let w = y[1];
+        let g = l.curve.level(w);
+        let dg = l.curve.level_derivative(w);
+        // d(|w|/g)/dw
+        let dq = w.signum() / g - w.abs() * dg / (g * g);
+        let dzr_dw = 1.0 - y[3] * dq;
+        let dzr_dz = -w.abs() / g;
+        let dcog = self.plant.cogging.as_ref().map_or(0.0, |c| c.slope(y[2]));
+        [
+            [-self.inv_tei, 0.0, 0.0, 0.0],
+            [
+                self.inv_tm,
+                -(l.sigma1 * dzr_dw + l.sigma2) * self.inv_tm,
+                -dcog * self.inv_tm,
+                -(1.0 + l.sigma1 * dzr_dz) * self.inv_tm,
+            ],
+            [0.0, self.inv_tb, 0.0, 0.0],
+            [0.0, l.sigma0 * dzr_dw, 0.0, l.sigma0 * dzr_dz],
+        ]
+    }
+
+    /// LuGre phase on `[t, end]` with the Rosenbrock method.
+    fn dynamic(&mut self, s: &mut PlantState, u: f64, t0: f64, end: f64) -> Result<f64, SimError> {
+        let l = self.lugre.expect("dynamic mode only with LuGre");
+        let mut t = t0;
+        let mut y = [s.m1, s.w, s.a, l.sigma0 * s.z];
+        while t < end {
+            let h = self.step_size(t, end);
+            if !(h > 1e-15 * t.abs().max(1e-3)) {
+                return Err(SimError::StepUnderflow { time: t });
+            }
+            let f0 = self.rhs_lugre(&l, t, &y, u);
+            let jac = self.jac_lugre(&l, &y);
+            let dm2 = self.plant.load.derivative(t);
+            let dfdt = [0.0, -dm2 * self.inv_tm, 0.0, 0.0];
+            let out = ode::rosenbrock4(
+                &mut |tt, yy| self.rhs_lugre(&l, tt, yy, u),
+                t,
+                &y,
+                &f0,
+                &jac,
+                &dfdt,
+                h,
+            );
+            let Some(out) = out else {
+                self.h = h * 0.5;
+                continue;
+            };
+            let err = self.error_norm(&y, &out.y, &out.err);
+            if self.cfg.fixed_step.is_none() {
+                if !err.is_finite() {
+                    self.h = h * 0.2;
+                    continue;
+                }
+                if err > 1.0 {
+                    self.h = h * (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
+                    continue;
+                }
+                let fac = (0.9 * err.powf(-0.25)).clamp(0.2, 5.0);
+                self.h = next_h(self.h, h, fac);
+            }
+            self.steps += 1;
+            t = if h == end - t { end } else { t + h };
+            y = out.y;
+        }
+        s.m1 = y[0];
+        s.w = y[1];
+        s.a = y[2];
+        s.z = y[3] / l.sigma0;
+        Ok(end)
+    }
+}
+
+/// Step-size memory after an accepted step `h` (possibly shortened by a stop below the memory
+/// `mem`) with the controller factor `fac`: a shortened step does not shrink the memory unless its
+/// own error asks for it.
+#[inline]
+fn next_h(mem: f64, h: f64, fac: f64) -> f64 {
+    let proposed = h * fac;
+    if h < mem {
+        mem.min(proposed.max(h))
+    } else {
+        proposed
+    }
+}

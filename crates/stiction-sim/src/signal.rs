@@ -1,0 +1,445 @@
+//! Time signals for references and load torques.
+//!
+//! A [`Signal`] is a function of time `t` in s (per-unit value). Each shape knows its non-smooth
+//! instants ([`Signal::next_breakpoint`]) so that the integrator can stop exactly there: a load-torque
+//! step acts at its own time, not at the next sample.
+
+use crate::error::{ParamError, finite, non_negative, positive};
+
+/// A scalar signal of time. All values per-unit, times in s.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Signal {
+    /// `value` for all `t`.
+    Constant(f64),
+    /// `0` for `t < start`, `amplitude` for `t >= start`.
+    Step {
+        /// Height of the step.
+        amplitude: f64,
+        /// Time of the step in s.
+        start: f64,
+    },
+    /// `0` for `t < start`, `slope * (t - start)` after (slope per s).
+    Ramp {
+        /// Rate of change per s.
+        slope: f64,
+        /// Time in s where the ramp leaves 0.
+        start: f64,
+    },
+    /// `offset + amplitude * sin(2 pi frequency_hz t + phase)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Frequency in Hz, `>= 0`.
+        frequency_hz: f64,
+        /// Phase in rad.
+        phase: f64,
+        /// Constant offset.
+        offset: f64,
+    },
+    /// Point-to-point position profile from 0 to `distance` starting at `start`: constant acceleration
+    /// `acceleration` up to `max_speed`, cruise, symmetric deceleration (triangular if `max_speed` is not
+    /// reached). `distance` may be negative. The value is the position; [`Signal::derivative`] is the
+    /// speed profile, [`Signal::speed_profile`] turns it into a speed-mode reference.
+    Trapezoid {
+        /// Signed travel, per-unit position.
+        distance: f64,
+        /// Cruise speed limit, `> 0` (per-unit position per s).
+        max_speed: f64,
+        /// Acceleration and deceleration, `> 0` (per-unit position per s^2).
+        acceleration: f64,
+        /// Start time in s.
+        start: f64,
+    },
+    /// Linear interpolation of `(time, value)` points; constant outside. Times strictly increasing.
+    Table(Vec<(f64, f64)>),
+    /// The time derivative of a [`Signal::Trapezoid`] (its speed profile, per s). Built by
+    /// [`Signal::speed_profile`].
+    TrapezoidSpeed {
+        /// Signed travel.
+        distance: f64,
+        /// Cruise speed limit, `> 0`.
+        max_speed: f64,
+        /// Acceleration, `> 0`.
+        acceleration: f64,
+        /// Start time in s.
+        start: f64,
+    },
+}
+
+impl Default for Signal {
+    fn default() -> Self {
+        Signal::Constant(0.0)
+    }
+}
+
+/// Phase times of a trapezoid: (end of acceleration, end of cruise, end) relative to start, and the
+/// peak speed (signed).
+fn trapezoid_phases(distance: f64, max_speed: f64, acceleration: f64) -> (f64, f64, f64, f64) {
+    let d = distance.abs();
+    let s = distance.signum();
+    // Triangular profile if the speed limit is not reached within half the distance.
+    let (v, t1) = if max_speed * max_speed / acceleration >= d {
+        let t1 = (d / acceleration).sqrt();
+        (acceleration * t1, t1)
+    } else {
+        (max_speed, max_speed / acceleration)
+    };
+    let cruise = if v > 0.0 { (d - v * t1) / v } else { 0.0 };
+    let t2 = t1 + cruise.max(0.0);
+    (t1, t2, t2 + t1, s * v)
+}
+
+impl Signal {
+    /// Checks every parameter once (finite values, positive rates, increasing table times).
+    pub fn validate(&self, name: &'static str) -> Result<(), ParamError> {
+        match self {
+            Signal::Constant(v) => {
+                finite(name, *v)?;
+            }
+            Signal::Step { amplitude, start } => {
+                finite(name, *amplitude)?;
+                finite(name, *start)?;
+            }
+            Signal::Ramp { slope, start } => {
+                finite(name, *slope)?;
+                finite(name, *start)?;
+            }
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                phase,
+                offset,
+            } => {
+                finite(name, *amplitude)?;
+                non_negative(name, *frequency_hz)?;
+                finite(name, *phase)?;
+                finite(name, *offset)?;
+            }
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            }
+            | Signal::TrapezoidSpeed {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => {
+                finite(name, *distance)?;
+                positive(name, *max_speed)?;
+                positive(name, *acceleration)?;
+                finite(name, *start)?;
+            }
+            Signal::Table(points) => {
+                if points.is_empty() {
+                    return Err(ParamError::new(name, "a non-empty table", 0.0));
+                }
+                for (i, &(t, v)) in points.iter().enumerate() {
+                    finite(name, t)?;
+                    finite(name, v)?;
+                    if i > 0 && t <= points[i - 1].0 {
+                        return Err(ParamError::new(
+                            name,
+                            "a table with strictly increasing times",
+                            t,
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The speed-mode reference belonging to a position profile: for a [`Signal::Trapezoid`] its speed
+    /// profile scaled by `tb` (per-unit speed `w = TB da/dt`); other signals are returned unchanged.
+    pub fn speed_profile(&self, tb: f64) -> Signal {
+        match *self {
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => Signal::TrapezoidSpeed {
+                distance: distance * tb,
+                max_speed: max_speed * tb,
+                acceleration: acceleration * tb,
+                start,
+            },
+            _ => self.clone(),
+        }
+    }
+
+    /// Value at time `t` (s).
+    #[inline]
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Signal::Constant(v) => *v,
+            Signal::Step { amplitude, start } => {
+                if t >= *start {
+                    *amplitude
+                } else {
+                    0.0
+                }
+            }
+            Signal::Ramp { slope, start } => {
+                if t > *start {
+                    slope * (t - start)
+                } else {
+                    0.0
+                }
+            }
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                phase,
+                offset,
+            } => offset + amplitude * (core::f64::consts::TAU * frequency_hz * t + phase).sin(),
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => {
+                let (t1, t2, t3, v) = trapezoid_phases(*distance, *max_speed, *acceleration);
+                let acc = acceleration * distance.signum();
+                let s = t - start;
+                if s <= 0.0 {
+                    0.0
+                } else if s < t1 {
+                    0.5 * acc * s * s
+                } else if s < t2 {
+                    0.5 * acc * t1 * t1 + v * (s - t1)
+                } else if s < t3 {
+                    let r = t3 - s;
+                    distance - 0.5 * acc * r * r
+                } else {
+                    *distance
+                }
+            }
+            Signal::TrapezoidSpeed {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => trapezoid_speed(*distance, *max_speed, *acceleration, t - start),
+            Signal::Table(points) => table_value(points, t),
+        }
+    }
+
+    /// Time derivative at `t` (right derivative at breakpoints), per s.
+    pub fn derivative(&self, t: f64) -> f64 {
+        match self {
+            Signal::Constant(_) | Signal::Step { .. } => 0.0,
+            Signal::Ramp { slope, start } => {
+                if t >= *start {
+                    *slope
+                } else {
+                    0.0
+                }
+            }
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                phase,
+                ..
+            } => {
+                let wf = core::f64::consts::TAU * frequency_hz;
+                amplitude * wf * (wf * t + phase).cos()
+            }
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => trapezoid_speed(*distance, *max_speed, *acceleration, t - start),
+            Signal::TrapezoidSpeed {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => {
+                let (t1, t2, t3, _) = trapezoid_phases(*distance, *max_speed, *acceleration);
+                let s = t - start;
+                let acc = acceleration * distance.signum();
+                if s < 0.0 || s >= t3 {
+                    0.0
+                } else if s < t1 {
+                    acc
+                } else if s < t2 {
+                    0.0
+                } else {
+                    -acc
+                }
+            }
+            Signal::Table(points) => {
+                let i = points.partition_point(|p| p.0 <= t);
+                if i == 0 || i == points.len() {
+                    0.0
+                } else {
+                    let (t0, v0) = points[i - 1];
+                    let (t1, v1) = points[i];
+                    (v1 - v0) / (t1 - t0)
+                }
+            }
+        }
+    }
+
+    /// The first instant strictly after `t` where the signal or its derivative is not smooth
+    /// (a step, a ramp start, a table point, a trapezoid phase change), if any.
+    pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let after = |b: f64| if b > t { Some(b) } else { None };
+        match self {
+            Signal::Constant(_) | Signal::Sine { .. } => None,
+            Signal::Step { start, .. } | Signal::Ramp { start, .. } => after(*start),
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            }
+            | Signal::TrapezoidSpeed {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => {
+                let (t1, t2, t3, _) = trapezoid_phases(*distance, *max_speed, *acceleration);
+                [0.0, t1, t2, t3]
+                    .into_iter()
+                    .map(|p| start + p)
+                    .find(|&b| b > t)
+            }
+            Signal::Table(points) => {
+                let i = points.partition_point(|p| p.0 <= t);
+                points.get(i).map(|p| p.0)
+            }
+        }
+    }
+
+    /// True if the signal is affine between consecutive breakpoints (then the integrator can find
+    /// the extremum of the net torque in stick analytically).
+    pub fn is_piecewise_linear(&self) -> bool {
+        matches!(
+            self,
+            Signal::Constant(_)
+                | Signal::Step { .. }
+                | Signal::Ramp { .. }
+                | Signal::Table(_)
+                | Signal::TrapezoidSpeed { .. }
+        )
+    }
+
+    /// True if the signal is constant between consecutive breakpoints.
+    pub fn is_piecewise_constant(&self) -> bool {
+        match self {
+            Signal::Constant(_) | Signal::Step { .. } => true,
+            Signal::Ramp { slope, .. } => *slope == 0.0,
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                ..
+            } => *amplitude == 0.0 || *frequency_hz == 0.0,
+            Signal::Table(points) => points.windows(2).all(|w| w[0].1 == w[1].1),
+            _ => false,
+        }
+    }
+}
+
+fn trapezoid_speed(distance: f64, max_speed: f64, acceleration: f64, s: f64) -> f64 {
+    let (t1, t2, t3, v) = trapezoid_phases(distance, max_speed, acceleration);
+    let acc = acceleration * distance.signum();
+    if s <= 0.0 || s >= t3 {
+        0.0
+    } else if s < t1 {
+        acc * s
+    } else if s < t2 {
+        v
+    } else {
+        acc * (t3 - s)
+    }
+}
+
+fn table_value(points: &[(f64, f64)], t: f64) -> f64 {
+    let i = points.partition_point(|p| p.0 <= t);
+    if i == 0 {
+        points[0].1
+    } else if i == points.len() {
+        points[i - 1].1
+    } else {
+        let (t0, v0) = points[i - 1];
+        let (t1, v1) = points[i];
+        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trapezoid_derivative_matches_finite_difference_and_ends_at_distance() {
+        for sig in [
+            Signal::Trapezoid {
+                distance: 0.5,
+                max_speed: 1.0,
+                acceleration: 10.0,
+                start: 0.1,
+            },
+            Signal::Trapezoid {
+                distance: -0.05,
+                max_speed: 1.0,
+                acceleration: 10.0,
+                start: 0.0,
+            },
+        ] {
+            let h = 1e-6;
+            for i in 0..200 {
+                let t = 0.0137 + i as f64 * 0.0051;
+                let fd = (sig.value(t + h) - sig.value(t - h)) / (2.0 * h);
+                assert!((fd - sig.derivative(t)).abs() < 1e-4, "t={t}");
+            }
+            let Signal::Trapezoid { distance, .. } = sig else {
+                unreachable!()
+            };
+            assert_eq!(sig.value(100.0), distance);
+            // speed profile is the derivative, its derivative the acceleration
+            let sp = sig.speed_profile(1.0);
+            for i in 0..50 {
+                let t = 0.011 + i as f64 * 0.0173;
+                assert!((sp.value(t) - sig.derivative(t)).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn table_interpolates_and_reports_breakpoints() {
+        let s = Signal::Table(vec![(0.0, 0.0), (1.0, 2.0), (3.0, 2.0)]);
+        s.validate("x").unwrap();
+        assert_eq!(s.value(-1.0), 0.0);
+        assert_eq!(s.value(0.5), 1.0);
+        assert_eq!(s.value(2.0), 2.0);
+        assert_eq!(s.value(9.0), 2.0);
+        assert_eq!(s.derivative(0.5), 2.0);
+        assert_eq!(s.next_breakpoint(0.0), Some(1.0));
+        assert_eq!(s.next_breakpoint(1.0), Some(3.0));
+        assert_eq!(s.next_breakpoint(3.0), None);
+        let bad = Signal::Table(vec![(0.0, 0.0), (0.0, 1.0)]);
+        let e = bad.validate("load").unwrap_err();
+        assert_eq!(e.param, "load");
+        assert!(e.to_string().contains("strictly increasing"));
+    }
+
+    #[test]
+    fn step_acts_at_its_time() {
+        let s = Signal::Step {
+            amplitude: 0.3,
+            start: 0.0105,
+        };
+        assert_eq!(s.value(0.0104999), 0.0);
+        assert_eq!(s.value(0.0105), 0.3);
+        assert_eq!(s.next_breakpoint(0.01), Some(0.0105));
+        assert_eq!(s.next_breakpoint(0.0105), None);
+    }
+}
