@@ -6,8 +6,10 @@ pub mod engine;
 pub mod error;
 pub mod friction;
 pub mod hybrid;
+pub mod metrics;
 mod ode;
 pub mod plant;
+pub mod scenario;
 pub mod signal;
 
 pub use engine::{Controller, Engine, EngineConfig, Measurement, Noise, Trace};
