@@ -1,7 +1,7 @@
 //! Discretizations of the estimators (8)-(10), (13) and of the disturbance observer (12), as plain
 //! numbers (converted into `stiction-control` coefficients by [`crate::design`]).
 
-use nalgebra::{Complex, Matrix3, RowVector3, Vector3};
+use nalgebra::{Complex, Matrix4, Matrix5, RowVector4, Vector4};
 
 use crate::error::{DesignError, positive};
 use crate::linalg::poly_from_roots;
@@ -59,34 +59,41 @@ pub fn disturbance_observer(tm: f64, t: f64, tf: f64) -> Result<(f64, f64), Desi
 
 /// (13) Luenberger full-order current observer with an integral (disturbance-torque) state.
 ///
-/// Model (ours, documented in the README): state `x = (a, w, d)`, `TB da/dt = w`,
-/// `TM dw/dt = u - d`, `dd/dt = 0`, input `u = m1R` held over the interval, output `am = a`. The current
-/// loop lag `Tei` is not modelled: the lumped torque `d` absorbs `m1R - m1` as well as friction and
-/// load, so `mae = u - d_hat = m1R[k-1] - d_hat[k]` estimates the actual acceleration torque
-/// `m1 - mf - m2`, exactly in steady state of a constant acceleration.
+/// Model (ours, documented in the README): state `x = (a, w, m1, d)`, `TB da/dt = w`,
+/// `TM dw/dt = m1 - d`, `Tei dm1/dt = u - m1`, `dd/dt = 0`, input `u = m1R` held over the interval,
+/// output `am = a`; `d` lumps friction, load and every other parasitic torque. The estimate is the
+/// model's acceleration torque at `kT`, `mae[k] = m1_hat[k] - d_hat[k]`: exact in steady state of a
+/// constant acceleration (the integral state absorbs any constant torque mismatch).
+///
+/// Why `Tei` is in the model: the alternative 3-state model (`a, w, d`) must output
+/// `mae = m1R[k-1] - d_hat`, whose direct path `-Km m1R[k-1]` puts a closed-loop pole near
+/// `z = -Km` (unstable for `Km >= 1`); through the modelled lag that path is `Km (1 - exp(-T/Tei))`,
+/// the same as the measured (ideal) acceleration torque has.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObserverDesign {
     /// Exact ZOH transition of the model over `T`.
-    pub phi: Matrix3<f64>,
+    pub phi: Matrix4<f64>,
     /// ZOH input vector of `u = m1R`.
-    pub gamma: Vector3<f64>,
+    pub gamma: Vector4<f64>,
     /// Output row (`am = c x`).
-    pub c: RowVector3<f64>,
+    pub c: RowVector4<f64>,
     /// Current-estimator gain: `xhat[k] = xp + l (am[k] - c xp)`, `xp = phi xhat[k-1] + gamma u[k-1]`.
-    pub l: Vector3<f64>,
+    pub l: Vector4<f64>,
     /// Output row: `mae = out . xhat + out_u u[k-1]`.
-    pub out: RowVector3<f64>,
-    /// Feedthrough of the previous torque reference into `mae`.
+    pub out: RowVector4<f64>,
+    /// Feedthrough of the previous torque reference into `mae` (0 here).
     pub out_u: f64,
     /// Discrete error poles `eig((I - l c) phi)` as designed: `exp(s_i T)` of the damping-optimum
-    /// polynomial of order 3 with `Te = Teo`.
-    pub poles: [Complex<f64>; 3],
+    /// polynomial of order 3 with `Te = Teo`, and the current-loop pole `exp(-T/Tei)` left where
+    /// the plant has it.
+    pub poles: [Complex<f64>; 4],
 }
 
 /// Designs [`ObserverDesign`] for the drive with observer time constant `teo` and damping ratios
 /// `optimum` (`D2`, `D3` used): continuous error polynomial
-/// `1 + Teo s + D2 Teo^2 s^2 + D3 D2^2 Teo^3 s^3`, poles mapped by `z = exp(sT)`, gain by Ackermann's
-/// formula for the current estimator, `l = alpha(phi) [c phi; c phi^2; c phi^3]^-1 e3`.
+/// `(1 + Tei s) (1 + Teo s + D2 Teo^2 s^2 + D3 D2^2 Teo^3 s^3)`, poles mapped by `z = exp(sT)`, gain by
+/// Ackermann's formula for the current estimator,
+/// `l = alpha(phi) [c phi; c phi^2; c phi^3; c phi^4]^-1 e4`.
 pub fn observer(
     drive: &Drive,
     teo: f64,
@@ -95,34 +102,33 @@ pub fn observer(
     drive.validate()?;
     let teo = positive("teo", teo)?;
     let t = drive.sample_time;
-    let (tm, tb) = (drive.tm, drive.tb);
-    let phi = Matrix3::new(
-        1.0,
-        t / tb,
-        -t * t / (2.0 * tm * tb),
-        0.0,
-        1.0,
-        -t / tm,
-        0.0,
-        0.0,
-        1.0,
-    );
-    let gamma = Vector3::new(t * t / (2.0 * tm * tb), t / tm, 0.0);
-    let c = RowVector3::new(1.0, 0.0, 0.0);
+    let (tm, tb, tei) = (drive.tm, drive.tb, drive.tei);
+    // Continuous model, augmented with the held input for the exact ZOH.
+    let mut m = Matrix5::<f64>::zeros();
+    m[(0, 1)] = 1.0 / tb;
+    m[(1, 2)] = 1.0 / tm;
+    m[(1, 3)] = -1.0 / tm;
+    m[(2, 2)] = -1.0 / tei;
+    m[(2, 4)] = 1.0 / tei;
+    let e = (m * t).exp();
+    let phi: Matrix4<f64> = e.fixed_view::<4, 4>(0, 0).into_owned();
+    let gamma: Vector4<f64> = e.fixed_view::<4, 1>(0, 4).into_owned();
+    let c = RowVector4::new(1.0, 0.0, 0.0, 0.0);
     let sp = crate::linalg::roots(&optimum.polynomial(teo, 3))?;
-    let zp: Vec<Complex<f64>> = sp.iter().map(|s| (s * t).exp()).collect();
+    let mut zp: Vec<Complex<f64>> = sp.iter().map(|s| (s * t).exp()).collect();
+    zp.push(Complex::new((-t / tei).exp(), 0.0));
     let alpha = poly_from_roots(&zp); // ascending, monic
-    let mut alpha_phi = Matrix3::zeros();
-    let mut power = Matrix3::identity();
+    let mut alpha_phi = Matrix4::zeros();
+    let mut power = Matrix4::identity();
     for coef in &alpha {
         alpha_phi += power * *coef;
         power *= phi;
     }
-    let o = Matrix3::from_rows(&[c * phi, c * phi * phi, c * phi * phi * phi]);
+    let o = Matrix4::from_rows(&[c * phi, c * phi.pow(2), c * phi.pow(3), c * phi.pow(4)]);
     let oi = o
         .try_inverse()
         .ok_or(DesignError::Numerical("observer model not observable"))?;
-    let l = alpha_phi * oi * Vector3::new(0.0, 0.0, 1.0);
+    let l = alpha_phi * oi * Vector4::new(0.0, 0.0, 0.0, 1.0);
     if l.iter().any(|x| !x.is_finite()) {
         return Err(DesignError::Numerical("non-finite observer gain"));
     }
@@ -131,8 +137,8 @@ pub fn observer(
         gamma,
         c,
         l,
-        out: RowVector3::new(0.0, 0.0, -1.0),
-        out_u: 1.0,
-        poles: [zp[0], zp[1], zp[2]],
+        out: RowVector4::new(0.0, 0.0, 1.0, -1.0),
+        out_u: 0.0,
+        poles: [zp[0], zp[1], zp[2], zp[3]],
     })
 }

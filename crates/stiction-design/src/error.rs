@@ -55,7 +55,7 @@ pub enum DesignError {
     },
     /// The control crate refused the coefficients (should not happen for validated designs).
     #[error("stiction-control rejected the coefficients: {0}")]
-    Control(String),
+    Control(#[from] stiction_control::Error),
     /// A numerical step failed (singular matrix, non-convergent Schur iteration, ...).
     #[error("numerical failure: {0}")]
     Numerical(&'static str),

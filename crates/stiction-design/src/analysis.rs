@@ -1,0 +1,583 @@
+//! Linear analysis of the exact sampled-data loop (friction off, no torque limit).
+//!
+//! The closed loop is built by probing the actual `Cascade::update` of `stiction-control` with unit
+//! vectors (the step is exactly linear without a torque limit) and composing it with the exact ZOH
+//! plant, so the model is the code that runs, not a re-derivation of it.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use stiction_control::{Cascade, CascadeInput, CascadeState};
+
+use crate::error::DesignError;
+use crate::linalg::{discrete_damping, discrete_lyapunov, eigenvalues, roots};
+use crate::optimum::LoopMode;
+use crate::plant::Drive;
+
+/// Input index of the reference (`aR` in position mode, `wR` in speed mode, per-unit).
+pub const INPUT_REFERENCE: usize = 0;
+/// Input index of the load torque `m2` (per-unit; held over the interval).
+pub const INPUT_LOAD: usize = 1;
+/// Input index of the position-measurement noise `n` (`am[k] = a(kT) + n[k]`, per-unit).
+pub const INPUT_NOISE: usize = 2;
+/// Output index of the torque reference `m1R[k]`.
+pub const OUTPUT_TORQUE_REF: usize = 0;
+/// Output index of the motor torque `m1(kT)`.
+pub const OUTPUT_TORQUE: usize = 1;
+/// Output index of the speed `w(kT)`.
+pub const OUTPUT_SPEED: usize = 2;
+/// Output index of the position `a(kT)` (position mode only).
+pub const OUTPUT_POSITION: usize = 3;
+
+/// Poles below this magnitude decay by 5x or more per sample and do not count for the damping
+/// criterion (their damping ratio is meaningless for the loop's behaviour).
+pub const SIGNIFICANT_POLE: f64 = 0.2;
+
+/// What one state of [`ClosedLoop`] holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    /// Plant motor torque `m1(kT)`.
+    MotorTorque,
+    /// Plant speed `w(kT)`.
+    Speed,
+    /// Plant position `a(kT)` (position mode only).
+    Position,
+    /// Entry `i` of `CascadeState::export`; `relative` = position-like and stored minus `a(kT)`
+    /// (speed mode).
+    Controller { index: usize, relative: bool },
+}
+
+/// The exact discrete closed loop `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]` at the
+/// sampling instants, with inputs `u = (reference, load, noise)` and outputs
+/// `y = (m1R, m1, w[, a])` (see the `INPUT_*` / `OUTPUT_*` indices).
+///
+/// State order: plant `m1, w` (then `a` in position mode), then the controller states in the order
+/// of `CascadeState::export` for this cascade. In speed mode the absolute position is removed by
+/// construction: `a` is not a state and every position-like controller entry (differentiator
+/// `am[k-1]`, biquad taps, observer position) is held relative to `a(kT)`; the loop is invariant
+/// under a common shift of all positions, so nothing is lost. [`ClosedLoop::state_vector`] maps a
+/// plant state and a `CascadeState` to `x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedLoop {
+    /// Loop mode.
+    pub mode: LoopMode,
+    /// Sampling time (s).
+    pub sample_time: f64,
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Input matrix (columns: reference, load, noise).
+    pub b: DMatrix<f64>,
+    /// Output matrix (rows: m1R, m1, w[, a]).
+    pub c: DMatrix<f64>,
+    /// Feedthrough.
+    pub d: DMatrix<f64>,
+    /// Meaning of each state.
+    pub states: Vec<StateKind>,
+}
+
+struct Prober<'a> {
+    mode: LoopMode,
+    plant: crate::plant::ZohPlant,
+    cascade: &'a Cascade<f64>,
+    nc: usize,
+    position_like: [bool; CascadeState::<f64>::MAX_STATES],
+}
+
+impl Prober<'_> {
+    fn np(&self) -> usize {
+        match self.mode {
+            LoopMode::Speed => 2,
+            LoopMode::Position => 3,
+        }
+    }
+
+    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`.
+    /// Returns `(x_next, y)`.
+    fn step(&self, x: &[f64], u: [f64; 3]) -> (Vec<f64>, Vec<f64>) {
+        let np = self.np();
+        let (m1, w) = (x[0], x[1]);
+        let a = if np == 3 { x[2] } else { 0.0 };
+        let mut xc = [0.0; CascadeState::<f64>::MAX_STATES];
+        xc[..self.nc].copy_from_slice(&x[np..np + self.nc]);
+        // Speed mode: a = 0 in the reduced frame, so relative entries are absolute ones.
+        let mut st = CascadeState::default();
+        st.import(self.cascade, &xc[..self.nc]);
+        let am = a + u[INPUT_NOISE];
+        let out = self.cascade.update(
+            &mut st,
+            CascadeInput {
+                reference: u[INPUT_REFERENCE],
+                position: am,
+                // Ideal estimator: the measured acceleration torque m1 - m2 (friction off).
+                measured_accel_torque: m1 - u[INPUT_LOAD],
+            },
+        );
+        let m1r = out.output;
+        st.export(self.cascade, &mut xc[..self.nc]);
+        let p = &self.plant;
+        let xp = nalgebra::Vector3::new(m1, w, a);
+        let next = p.phi * xp + p.gamma_torque * m1r + p.gamma_load * u[INPUT_LOAD];
+        let mut xn = Vec::with_capacity(np + self.nc);
+        xn.push(next[0]);
+        xn.push(next[1]);
+        if np == 3 {
+            xn.push(next[2]);
+        }
+        for (i, v) in xc[..self.nc].iter().enumerate() {
+            let shift = if np == 2 && self.position_like[i] {
+                next[2]
+            } else {
+                0.0
+            };
+            xn.push(v - shift);
+        }
+        let mut y = vec![m1r, m1, w];
+        if np == 3 {
+            y.push(a);
+        }
+        (xn, y)
+    }
+}
+
+impl ClosedLoop {
+    /// Builds the exact closed loop of `cascade` (its torque limit is ignored: small-signal loop)
+    /// around the ZOH plant of `drive`.
+    pub fn new(drive: &Drive, mode: LoopMode, cascade: &Cascade<f64>) -> Result<Self, DesignError> {
+        drive.validate()?;
+        let mut cascade = *cascade;
+        cascade.pi.torque_limit = None;
+        match (&cascade.mode, mode) {
+            (stiction_control::Mode::Speed, LoopMode::Speed)
+            | (stiction_control::Mode::Position(_), LoopMode::Position) => {}
+            _ => {
+                return Err(DesignError::OutOfRange {
+                    field: "mode",
+                    value: f64::NAN,
+                    constraint: "the cascade's mode must match the analysed loop mode",
+                });
+            }
+        }
+        let nc = cascade.state_len();
+        let mut position_like = [false; CascadeState::<f64>::MAX_STATES];
+        CascadeState::default().position_like(&cascade, &mut position_like);
+        let pr = Prober {
+            mode,
+            plant: drive.zoh(),
+            cascade: &cascade,
+            nc,
+            position_like,
+        };
+        let np = pr.np();
+        let n = np + nc;
+        let ny = np + 1;
+        let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
+        if x0.iter().chain(&y0).any(|v| *v != 0.0) {
+            return Err(DesignError::Numerical(
+                "controller step is not linear (offset at zero)",
+            ));
+        }
+        let mut a = DMatrix::zeros(n, n);
+        let mut c = DMatrix::zeros(ny, n);
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            let (xn, y) = pr.step(&e, [0.0; 3]);
+            a.set_column(j, &DVector::from_vec(xn));
+            c.set_column(j, &DVector::from_vec(y));
+        }
+        let mut b = DMatrix::zeros(n, 3);
+        let mut d = DMatrix::zeros(ny, 3);
+        for j in 0..3 {
+            let mut u = [0.0; 3];
+            u[j] = 1.0;
+            let (xn, y) = pr.step(&vec![0.0; n], u);
+            b.set_column(j, &DVector::from_vec(xn));
+            d.set_column(j, &DVector::from_vec(y));
+        }
+        if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+            return Err(DesignError::Numerical("non-finite closed-loop matrix"));
+        }
+        let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
+        if np == 3 {
+            states.push(StateKind::Position);
+        }
+        for (index, &p) in position_like[..nc].iter().enumerate() {
+            states.push(StateKind::Controller {
+                index,
+                relative: np == 2 && p,
+            });
+        }
+        Ok(Self {
+            mode,
+            sample_time: drive.sample_time,
+            a,
+            b,
+            c,
+            d,
+            states,
+        })
+    }
+
+    /// Number of states.
+    pub fn order(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// The state vector `x` for a plant state `(m1, w, a)` and a controller state (primed or all
+    /// zero), in this loop's order (speed mode: position-like entries minus `a`).
+    pub fn state_vector(
+        &self,
+        cascade: &Cascade<f64>,
+        plant: [f64; 3],
+        controller: &CascadeState<f64>,
+    ) -> DVector<f64> {
+        let mut xc = [0.0; CascadeState::<f64>::MAX_STATES];
+        let nc = controller.export(cascade, &mut xc);
+        let mut pl = [false; CascadeState::<f64>::MAX_STATES];
+        controller.position_like(cascade, &mut pl);
+        let mut x = Vec::with_capacity(self.order());
+        x.push(plant[0]);
+        x.push(plant[1]);
+        let relative = self.mode == LoopMode::Speed;
+        if !relative {
+            x.push(plant[2]);
+        }
+        for i in 0..nc {
+            x.push(if relative && pl[i] {
+                xc[i] - plant[2]
+            } else {
+                xc[i]
+            });
+        }
+        DVector::from_vec(x)
+    }
+
+    /// Poles (eigenvalues of `A`) by balanced real Schur, sorted by decreasing `|z|`.
+    pub fn poles(&self) -> Result<Vec<Complex<f64>>, DesignError> {
+        eigenvalues(&self.a)
+    }
+
+    /// Simulates `n` samples from `x0` with the input sequence `u(k)`; returns the outputs `y[k]`.
+    pub fn simulate(
+        &self,
+        x0: &DVector<f64>,
+        n: usize,
+        mut u: impl FnMut(usize) -> [f64; 3],
+    ) -> Vec<DVector<f64>> {
+        let mut x = x0.clone();
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let uk = DVector::from_row_slice(&u(k));
+            out.push(&self.c * &x + &self.d * &uk);
+            x = &self.a * &x + &self.b * &uk;
+        }
+        out
+    }
+
+    /// Frequency response `y_out/u_in` at `z = exp(j w T)`.
+    pub fn frequency_response(
+        &self,
+        input: usize,
+        output: usize,
+        omega: f64,
+    ) -> Result<Complex<f64>, DesignError> {
+        let n = self.order();
+        let z = Complex::from_polar(1.0, omega * self.sample_time);
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let dij = if i == j { z } else { Complex::new(0.0, 0.0) };
+            dij - Complex::new(self.a[(i, j)], 0.0)
+        });
+        let bcol =
+            DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(self.b[(i, input)], 0.0));
+        let x = m
+            .lu()
+            .solve(&bcol)
+            .ok_or(DesignError::Numerical("frequency on a pole"))?;
+        let mut g = Complex::new(self.d[(output, input)], 0.0);
+        for i in 0..n {
+            g += x[i] * self.c[(output, i)];
+        }
+        Ok(g)
+    }
+
+    /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:
+    /// `sqrt(D^2 + b' Wo b)`, `Wo = A' Wo A + c' c` (discrete Lyapunov). For white noise of variance
+    /// `s^2` per sample at the input, the output's standard deviation is `s` times this.
+    pub fn h2_norm(&self, input: usize, output: usize) -> Result<f64, DesignError> {
+        let c = self.c.row(output).into_owned();
+        let q = c.transpose() * &c;
+        let wo = discrete_lyapunov(&self.a, &q)?;
+        let b = self.b.column(input).into_owned();
+        let dd = self.d[(output, input)];
+        let v = dd * dd + (b.transpose() * wo * &b)[(0, 0)];
+        if v.is_finite() && v >= 0.0 {
+            Ok(v.sqrt())
+        } else {
+            Err(DesignError::Numerical("negative or non-finite H2 norm"))
+        }
+    }
+}
+
+/// Stability and damping of the exact discrete loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopCheck {
+    /// Poles, sorted by decreasing `|z|`.
+    pub poles: Vec<Complex<f64>>,
+    /// Largest `|z|`.
+    pub max_pole_magnitude: f64,
+    /// Damping ratio of the dominant pole (largest `|z|`), from `s = ln(z)/T`.
+    pub dominant_damping: f64,
+    /// Least damping ratio among the significant poles (`|z| >= SIGNIFICANT_POLE`).
+    pub least_damping: f64,
+    /// `|z|` of that least damped pole.
+    pub least_damped_magnitude: f64,
+    /// The acceptance limit used.
+    pub min_damping: f64,
+    /// `max_pole_magnitude < 1` and `least_damping >= min_damping`.
+    pub accepted: bool,
+}
+
+impl LoopCheck {
+    /// Evaluates the poles of `lp`.
+    pub fn of(lp: &ClosedLoop, min_damping: f64) -> Result<Self, DesignError> {
+        let poles = lp.poles()?;
+        let t = lp.sample_time;
+        let max_pole_magnitude = poles.first().map_or(0.0, |p| p.norm());
+        let dominant_damping = poles.first().map_or(1.0, |p| discrete_damping(*p, t));
+        let mut least_damping = 1.0;
+        let mut least_damped_magnitude = 0.0;
+        for p in &poles {
+            if p.norm() >= SIGNIFICANT_POLE {
+                let z = discrete_damping(*p, t);
+                if z < least_damping {
+                    least_damping = z;
+                    least_damped_magnitude = p.norm();
+                }
+            }
+        }
+        let accepted = max_pole_magnitude < 1.0 && least_damping >= min_damping;
+        Ok(Self {
+            poles,
+            max_pole_magnitude,
+            dominant_damping,
+            least_damping,
+            least_damped_magnitude,
+            min_damping,
+            accepted,
+        })
+    }
+
+    /// `Ok` when accepted, else the error saying why.
+    pub fn require(&self, structure: &str) -> Result<(), DesignError> {
+        if self.max_pole_magnitude >= 1.0 {
+            return Err(DesignError::Unstable {
+                structure: structure.to_string(),
+                max_pole_magnitude: self.max_pole_magnitude,
+            });
+        }
+        if self.least_damping < self.min_damping {
+            return Err(DesignError::PoorlyDamped {
+                structure: structure.to_string(),
+                damping: self.least_damping,
+                limit: self.min_damping,
+                pole_magnitude: self.least_damped_magnitude,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Builds the loop of `cascade` and checks it.
+pub fn check(
+    drive: &Drive,
+    mode: LoopMode,
+    cascade: &Cascade<f64>,
+    min_damping: f64,
+) -> Result<LoopCheck, DesignError> {
+    LoopCheck::of(&ClosedLoop::new(drive, mode, cascade)?, min_damping)
+}
+
+/// Step-response figures of a sampled response `y[k]` tending to `final_value`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResponse {
+    /// Sample times (s).
+    pub time: Vec<f64>,
+    /// Controlled output (speed in speed mode, position in position mode).
+    pub output: Vec<f64>,
+    /// Torque reference `m1R[k]`.
+    pub torque_ref: Vec<f64>,
+    /// Overshoot above the final value, percent (0 when monotone from below).
+    pub overshoot_percent: f64,
+    /// First time after which the output stays within 2 % of the final value (s); `None` if not
+    /// within the horizon.
+    pub settling_time_2pc: Option<f64>,
+}
+
+impl StepResponse {
+    /// Figures from samples at times `time` with final value `final_value` (must be non-zero).
+    pub fn from_samples(
+        time: Vec<f64>,
+        output: Vec<f64>,
+        torque_ref: Vec<f64>,
+        final_value: f64,
+    ) -> Self {
+        let peak = output
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, v| m.max(v / final_value));
+        let overshoot_percent = ((peak - 1.0) * 100.0).max(0.0);
+        let mut settling = None;
+        for (i, v) in output.iter().enumerate().rev() {
+            if (v / final_value - 1.0).abs() > 0.02 {
+                settling = time.get(i + 1).copied();
+                break;
+            }
+            if i == 0 {
+                settling = Some(time[0]);
+            }
+        }
+        Self {
+            time,
+            output,
+            torque_ref,
+            overshoot_percent,
+            settling_time_2pc: settling,
+        }
+    }
+}
+
+/// Dynamic stiffness: load torque over the deviation it causes (position in position mode, speed in
+/// speed mode), `1/|G(exp(j w T))|`, on a frequency grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stiffness {
+    /// Angular frequencies (rad/s), logarithmic from `omega_min` to Nyquist `pi/T`.
+    pub omega: Vec<f64>,
+    /// `|G|`: compliance (deviation per unit load torque).
+    pub compliance: Vec<f64>,
+    /// `1/|G|`.
+    pub stiffness: Vec<f64>,
+    /// Stiffness at the lowest grid frequency.
+    pub low_frequency: f64,
+    /// Smallest stiffness on the grid (the resonance-like weak spot) and its frequency.
+    pub minimum: f64,
+    /// Frequency of the minimum (rad/s).
+    pub omega_at_minimum: f64,
+}
+
+/// Everything the linear analysis reports for one design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// Equivalent continuous polynomial (normalized), ascending.
+    pub polynomial: Vec<f64>,
+    /// Target polynomial, ascending.
+    pub target: Vec<f64>,
+    /// Roots of the continuous polynomial (1/s).
+    pub continuous_poles: Vec<Complex<f64>>,
+    /// The exact discrete loop.
+    pub closed_loop: ClosedLoop,
+    /// Its pole check.
+    pub check: LoopCheck,
+    /// Unit reference step (sampled).
+    pub step: StepResponse,
+    /// Load-torque stiffness.
+    pub stiffness: Stiffness,
+    /// H2 gain from position noise (white, per sample) to the torque reference `m1R`.
+    pub noise_gain: f64,
+}
+
+/// Options of [`analyze_with`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalysisOptions {
+    /// Step-response horizon in multiples of `Te` (default 20).
+    pub horizon_te: f64,
+    /// Number of frequencies of the stiffness grid (default 200).
+    pub frequencies: usize,
+    /// Lowest frequency of the grid (rad/s, default 0.1).
+    pub omega_min: f64,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        Self {
+            horizon_te: 20.0,
+            frequencies: 200,
+            omega_min: 0.1,
+        }
+    }
+}
+
+/// [`analyze_with`] with default options.
+pub fn analyze(design: &crate::design::Design) -> Result<Analysis, DesignError> {
+    analyze_with(design, &AnalysisOptions::default())
+}
+
+/// Full linear analysis of a design. Errors if the exact loop is unstable (the step response,
+/// stiffness and H2 gain of an unstable loop do not exist).
+pub fn analyze_with(
+    design: &crate::design::Design,
+    opt: &AnalysisOptions,
+) -> Result<Analysis, DesignError> {
+    let drive = &design.request.drive;
+    let mode = design.request.mode;
+    let lp = ClosedLoop::new(drive, mode, &design.cascade)?;
+    let check = LoopCheck::of(&lp, design.check.min_damping)?;
+    if check.max_pole_magnitude >= 1.0 {
+        return Err(DesignError::Unstable {
+            structure: design.request.structure.name(),
+            max_pole_magnitude: check.max_pole_magnitude,
+        });
+    }
+    let t = drive.sample_time;
+    let n = ((opt.horizon_te * design.tuning.te / t).ceil() as usize).clamp(10, 1_000_000);
+    let x0 = DVector::zeros(lp.order());
+    let ys = lp.simulate(&x0, n, |_| [1.0, 0.0, 0.0]);
+    let out_idx = match mode {
+        LoopMode::Speed => OUTPUT_SPEED,
+        LoopMode::Position => OUTPUT_POSITION,
+    };
+    let time: Vec<f64> = (0..n).map(|k| k as f64 * t).collect();
+    let step = StepResponse::from_samples(
+        time,
+        ys.iter().map(|y| y[out_idx]).collect(),
+        ys.iter().map(|y| y[OUTPUT_TORQUE_REF]).collect(),
+        1.0,
+    );
+    let nyq = std::f64::consts::PI / t;
+    let m = opt.frequencies.max(2);
+    let omega_min = opt.omega_min.max(1e-9).min(nyq / 10.0);
+    let mut omega = Vec::with_capacity(m);
+    let mut compliance = Vec::with_capacity(m);
+    for i in 0..m {
+        // Stop just short of Nyquist (z = -1 exactly can be a pole of a differencing estimator).
+        let w = omega_min * (nyq * 0.999 / omega_min).powf(i as f64 / (m - 1) as f64);
+        omega.push(w);
+        compliance.push(lp.frequency_response(INPUT_LOAD, out_idx, w)?.norm());
+    }
+    let stiffness: Vec<f64> = compliance.iter().map(|g| 1.0 / g).collect();
+    let (imin, minimum) =
+        stiffness
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |acc, (i, s)| if s < acc.1 { (i, s) } else { acc },
+            );
+    let stiffness = Stiffness {
+        low_frequency: stiffness[0],
+        minimum,
+        omega_at_minimum: omega[imin],
+        omega,
+        compliance,
+        stiffness,
+    };
+    let noise_gain = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)?;
+    let continuous_poles = roots(&design.polynomial)?;
+    Ok(Analysis {
+        polynomial: design.polynomial.clone(),
+        target: design.target.clone(),
+        continuous_poles,
+        closed_loop: lp,
+        check,
+        step,
+        stiffness,
+        noise_gain,
+    })
+}
