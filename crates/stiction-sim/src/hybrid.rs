@@ -125,6 +125,7 @@ pub struct Hybrid<'p, F: Friction> {
     inv_tb: f64,
     h: f64,
     events: u32,
+    last_event: Option<(f64, FrictionMode)>,
     /// Number of accepted integration steps so far (diagnostics).
     pub steps: u64,
 }
@@ -150,6 +151,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             inv_tb: 1.0 / plant.tb,
             h: plant.tei * 0.1,
             events: 0,
+            last_event: None,
             steps: 0,
         })
     }
@@ -227,10 +229,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     FrictionMode::Dynamic => self.dynamic(s, u, t, stop)?,
                 };
             }
-            // At a load step the stick condition may change discontinuously.
-            if s.mode == FrictionMode::Stuck && stop < t1 {
-                self.check_breakaway_now(s, stop);
-            }
+            // A load step may end a stick phase: `stuck` checks the net torque at the start of the
+            // next piece.
             t = stop;
         }
         if !(s.m1.is_finite() && s.w.is_finite() && s.a.is_finite() && s.z.is_finite()) {
@@ -242,7 +242,13 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         Ok(())
     }
 
-    fn count_event(&mut self, t: f64) -> Result<(), SimError> {
+    /// The last mode switch so far: its time in s and the mode entered.
+    pub fn last_event(&self) -> Option<(f64, FrictionMode)> {
+        self.last_event
+    }
+
+    fn count_event(&mut self, t: f64, mode: FrictionMode) -> Result<(), SimError> {
+        self.last_event = Some((t, mode));
         self.events += 1;
         if self.events > self.cfg.max_events_per_sample {
             return Err(SimError::TooManyEvents {
@@ -278,7 +284,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             // Already beyond mS (e.g. after a load step): break away at once.
             self.check_breakaway_now(s, t);
             if s.mode != FrictionMode::Stuck {
-                self.count_event(t)?;
+                self.count_event(t, s.mode)?;
                 return Ok(t);
             }
         }
@@ -374,7 +380,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 } else {
                     FrictionMode::Backward
                 };
-                self.count_event(tb)?;
+                self.count_event(tb, s.mode)?;
                 Ok(tb)
             }
             None => {
@@ -469,7 +475,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 } else {
                     FrictionMode::Backward
                 };
-                self.count_event(te)?;
+                self.count_event(te, s.mode)?;
                 return Ok(te);
             }
             t = if h == end - t { end } else { t + h };

@@ -1,0 +1,9 @@
+//! Integration tests of stiction-sim, each against an independent truth (see each module).
+
+mod common;
+mod convergence;
+mod energy;
+mod lugre;
+mod stick;
+mod validation;
+mod zoh;
