@@ -84,9 +84,13 @@ impl<F: Real> SpeedDifferentiator<F> {
 pub enum AntiWindup<F> {
     /// The integral always integrates: `I[k] = I[k-1] + dI`. Only the output is clamped.
     None,
-    /// Conditional integration (clamping): `I[k] = I[k-1] + dI`, except that the increment is skipped
-    /// (`I[k] = I[k-1]`) when, with it, `u` would exceed `+limit` while `dI > 0`, or go below `-limit`
-    /// while `dI < 0`. `u` and the breakdown are then computed with the frozen integral.
+    /// Conditional integration (clamping): the integral advances only as far as the limit and never
+    /// against the error. With `I' = I[k-1] + dI`: if `dI > 0` and `I' + rest > limit`, then
+    /// `I[k] = max(I[k-1], limit - rest)`; if `dI < 0` and `I' + rest < -limit`, then
+    /// `I[k] = min(I[k-1], -limit - rest)`; otherwise `I[k] = I'`. So the integral is frozen while
+    /// the output is saturated in the direction of the error, and a single large increment stops
+    /// exactly at the limit (a plain skip would deadlock when one increment exceeds the limit).
+    /// `u` and the breakdown use `I[k]`.
     Clamp,
     /// Back-calculation: the output uses `I = I[k-1] + dI` as without anti-windup; after the output
     /// the stored integral is corrected by the part the limit cut off:
@@ -223,13 +227,27 @@ impl<F: Real> ModifiedPi<F> {
             };
         };
         if let AntiWindup::Clamp = self.anti_windup {
+            // Advance the integral at most up to the limit, never back against the error. A
+            // non-finite increment is never cut: it must reach the output.
             let zero = F::ZERO;
-            // A non-finite increment is never skipped: it must reach the output.
-            let push_up = unlimited > limit && increment > zero;
-            let push_down = unlimited < -limit && increment < zero;
-            if increment.is_finite() && (push_up || push_down) {
-                integral = state.integral;
-                unlimited = integral + rest;
+            if increment.is_finite() {
+                if increment > zero && unlimited > limit {
+                    let room = limit - rest;
+                    integral = if room > state.integral {
+                        room
+                    } else {
+                        state.integral
+                    };
+                    unlimited = integral + rest;
+                } else if increment < zero && unlimited < -limit {
+                    let room = -limit - rest;
+                    integral = if room < state.integral {
+                        room
+                    } else {
+                        state.integral
+                    };
+                    unlimited = integral + rest;
+                }
             }
         }
         // A non-finite value is passed through (never clamped to a finite one) so the caller sees it.

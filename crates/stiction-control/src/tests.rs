@@ -92,20 +92,45 @@ fn pi_limited<F: Real>() {
     assert_eq!(o.map(|o| o.output), [2.25, 3.0, 3.0].map(f::<F>));
     assert_eq!(o.map(|o| o.saturated), [false, true, true]);
 
-    // Clamp: the second increment would push u to 4.25 > 3 with dI > 0: frozen at 2, u = 2.25.
+    // Clamp: the second increment would push u to 4.25 > 3 with dI > 0: the integral stops at
+    // the limit, I = 3 - 0.25 = 2.75 (u = 3, not cut), then stays there.
     let pi = mk(AntiWindup::Clamp);
     let mut s = PiState::default();
     let o: [PiOutput<F>; 3] = core::array::from_fn(|_| pi.update(&mut s, input));
-    assert_eq!(o.map(|o| o.integral), [2.0, 2.0, 2.0].map(f::<F>));
-    assert_eq!(o.map(|o| o.output), [2.25, 2.25, 2.25].map(f::<F>));
+    assert_eq!(o.map(|o| o.integral), [2.0, 2.75, 2.75].map(f::<F>));
+    assert_eq!(o.map(|o| o.output), [2.25, 3.0, 3.0].map(f::<F>));
     assert_eq!(o.map(|o| o.saturated), [false, false, false]);
+    // If the rest of the output moves the unlimited sum above the limit, the integral is frozen
+    // (not pulled back): rest = 1.25, room = 1.75 < I = 2.75.
+    let o = pi.update(
+        &mut s,
+        PiInput {
+            disturbance: f(1.25),
+            ..input
+        },
+    );
+    assert_eq!(
+        (o.integral, o.unlimited, o.output, o.saturated),
+        (f(2.75), f(4.0), f(3.0), true)
+    );
     // A negative error is always integrated even at the upper limit.
     let back = PiInput {
         speed_ref: f(-1.0),
         ..input
     };
     let o = pi.update(&mut s, back);
-    assert_eq!(o.integral, f(1.5));
+    assert_eq!(o.integral, f(2.25));
+    // Lower side: from I = -2.5, dI = -2, rest = 0: I stops at -3.
+    let mut s = PiState { integral: f(-2.5) };
+    let o = pi.update(
+        &mut s,
+        PiInput {
+            speed_ref: f(-4.0),
+            disturbance: f(0.0),
+            ..input
+        },
+    );
+    assert_eq!((o.integral, o.output), (f(-3.0), f(-3.0)));
 
     // Back-calculation, gain 0.5: step 2 uses I = 4 (u = 4.25, m1R = 3), then stores
     // I = 4 + 0.5*(3 - 4.25) = 3.375; step 3 uses I = 5.375, u = 5.625, stores 5.375 - 1.3125.
