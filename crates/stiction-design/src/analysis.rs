@@ -443,6 +443,50 @@ impl StepResponse {
     }
 }
 
+/// Unit-step response of `1/A(s)` (`poly` ascending, `A(0) = 1`) at `n` instants `0, h, ..., (n-1)h`,
+/// exact: the controllable companion form in the normalized time `t/te` (coefficients `a_i/te^i`,
+/// well scaled) and the matrix exponential of its augmented matrix over one step `h`.
+pub fn continuous_step(
+    poly: &[f64],
+    te: f64,
+    h: f64,
+    n: usize,
+) -> Result<StepResponse, DesignError> {
+    let order = poly.len().saturating_sub(1);
+    if order == 0 || poly.iter().any(|c| !c.is_finite()) || !(te > 0.0) || !(h > 0.0) {
+        return Err(DesignError::Numerical(
+            "continuous_step needs a finite polynomial of order >= 1",
+        ));
+    }
+    let b: Vec<f64> = poly
+        .iter()
+        .enumerate()
+        .map(|(i, a)| a / te.powi(i as i32))
+        .collect();
+    let lead = b[order];
+    let mut m = DMatrix::<f64>::zeros(order + 1, order + 1);
+    for i in 0..order - 1 {
+        m[(i, i + 1)] = 1.0;
+    }
+    for j in 0..order {
+        m[(order - 1, j)] = -b[j] / lead;
+    }
+    m[(order - 1, order)] = 1.0; // input column
+    let e = (m * (h / te)).exp();
+    let phi = e.view((0, 0), (order, order)).into_owned();
+    let gam = e.view((0, order), (order, 1)).into_owned();
+    let mut x = DVector::<f64>::zeros(order);
+    let mut time = Vec::with_capacity(n);
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        time.push(k as f64 * h);
+        // y = x1 / lead (the normalized A has constant term b0 = 1)
+        out.push(x[0] / lead);
+        x = &phi * &x + &gam;
+    }
+    Ok(StepResponse::from_samples(time, out, Vec::new(), 1.0))
+}
+
 /// Dynamic stiffness: load torque over the deviation it causes (position in position mode, speed in
 /// speed mode), `1/|G(exp(j w T))|`, on a frequency grid.
 #[derive(Clone, Debug, PartialEq)]
@@ -474,8 +518,11 @@ pub struct Analysis {
     pub closed_loop: ClosedLoop,
     /// Its pole check.
     pub check: LoopCheck,
-    /// Unit reference step (sampled).
+    /// Unit reference step of the exact discrete loop (sampled).
     pub step: StepResponse,
+    /// Unit step of the continuous equivalent `1/A(s)` of the design's polynomial (fine grid,
+    /// `Te/200`): what the damping optimum promises.
+    pub continuous_step: StepResponse,
     /// Load-torque stiffness.
     pub stiffness: Stiffness,
     /// H2 gain from position noise (white, per sample) to the torque reference `m1R`.
@@ -569,6 +616,9 @@ pub fn analyze_with(
         stiffness,
     };
     let noise_gain = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)?;
+    let te = design.tuning.te;
+    let n_c = (opt.horizon_te * 200.0).ceil() as usize;
+    let continuous_step = continuous_step(&design.polynomial, te, te / 200.0, n_c.max(10))?;
     let continuous_poles = roots(&design.polynomial)?;
     Ok(Analysis {
         polynomial: design.polynomial.clone(),
@@ -577,6 +627,7 @@ pub fn analyze_with(
         closed_loop: lp,
         check,
         step,
+        continuous_step,
         stiffness,
         noise_gain,
     })
