@@ -1,0 +1,433 @@
+//! The exact discrete loop: defaults stable (table of the README), known-unstable cases detected,
+//! reference values of the damping optimum, H2 gain, poles, stiffness, bad inputs.
+
+use nalgebra::{Complex, DMatrix};
+use stiction_design::analysis::{
+    INPUT_LOAD, INPUT_NOISE, OUTPUT_POSITION, OUTPUT_TORQUE_REF, continuous_step,
+};
+use stiction_design::linalg::eigenvalues;
+use stiction_design::*;
+
+fn request(mode: LoopMode, s: Structure) -> DesignRequest {
+    DesignRequest::new(Drive::default(), mode, s)
+}
+
+/// Largest |z| of every default design (default drive), as printed by
+/// `cargo run --release --example defaults_table` and pasted into the README.
+const DEFAULT_MAX_Z: [(LoopMode, &str, f64); 14] = [
+    (LoopMode::Speed, "A", 0.75342),
+    (LoopMode::Speed, "B/ideal", 0.65600),
+    (LoopMode::Speed, "B/difference", 0.66862),
+    (LoopMode::Speed, "B/filtered-difference", 0.84519),
+    (LoopMode::Speed, "B/double-derivative", 0.84961),
+    (LoopMode::Speed, "B/observer", 0.80276),
+    (LoopMode::Speed, "C", 0.84991),
+    (LoopMode::Position, "A", 0.86243),
+    (LoopMode::Position, "B/ideal", 0.81399),
+    (LoopMode::Position, "B/difference", 0.81383),
+    (LoopMode::Position, "B/filtered-difference", 0.90506),
+    (LoopMode::Position, "B/double-derivative", 0.90956),
+    (LoopMode::Position, "B/observer", 0.88711),
+    (LoopMode::Position, "C", 0.90919),
+];
+
+#[test]
+fn every_default_is_stable_and_matches_the_readme_table() {
+    let mut n = 0;
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        for s in Structure::ALL {
+            let d = design(&request(mode, s)).unwrap();
+            assert!(d.accepted() && !d.forced);
+            assert!(d.check.poles.iter().all(|p| p.norm() < 1.0));
+            let (_, _, want) = DEFAULT_MAX_Z
+                .iter()
+                .find(|(m, name, _)| *m == mode && *name == s.name())
+                .unwrap();
+            // The README prints 5 decimals: half a unit of the last digit.
+            assert!(
+                (d.check.max_pole_magnitude - want).abs() <= 5e-6,
+                "{mode:?} {}: {} vs {want}",
+                s.name(),
+                d.check.max_pole_magnitude
+            );
+            // The default rule demands damping >= 0.4 of every significant pole.
+            assert!(d.check.least_damping >= 0.4, "{mode:?} {}", s.name());
+            n += 1;
+        }
+    }
+    assert_eq!(n, 14);
+}
+
+#[test]
+fn difference_estimator_at_km_one_is_unstable() {
+    for (mode, want) in [(LoopMode::Speed, 1.18903), (LoopMode::Position, 1.19340)] {
+        let mut r = request(
+            mode,
+            Structure::AccelerationFeedback(EstimatorKind::Difference),
+        );
+        r.km = Some(1.0);
+        match design(&r).unwrap_err() {
+            DesignError::Unstable {
+                max_pole_magnitude, ..
+            } => {
+                assert!(
+                    (max_pole_magnitude - want).abs() < 1e-4,
+                    "{mode:?} {max_pole_magnitude}"
+                );
+            }
+            e => panic!("{e:?}"),
+        }
+        // The flagged evaluation gives the same figure.
+        let d = evaluate(&r).unwrap();
+        assert!(!d.accepted() && d.check.max_pole_magnitude > 1.18);
+    }
+}
+
+#[test]
+fn dob_with_one_millisecond_filter_is_unstable() {
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        let mut r = request(mode, Structure::DisturbanceObserver);
+        r.tf = Some(1e-3);
+        match design(&r).unwrap_err() {
+            DesignError::Unstable {
+                max_pole_magnitude, ..
+            } => {
+                assert!(
+                    (max_pole_magnitude - 1.048).abs() < 1e-3,
+                    "{mode:?} {max_pole_magnitude}"
+                );
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+}
+
+#[test]
+fn filtered_difference_with_one_millisecond_filter_is_rejected() {
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        // Designed with TS = T + Tei + TF1 (our rule): stable but almost undamped -> rejected.
+        let mut r = request(
+            mode,
+            Structure::AccelerationFeedback(EstimatorKind::FilteredDifference),
+        );
+        r.tf1 = Some(1e-3);
+        r.km = Some(1.0);
+        match design(&r).unwrap_err() {
+            DesignError::PoorlyDamped {
+                damping,
+                pole_magnitude,
+                ..
+            } => {
+                assert!(
+                    damping < 0.05 && pole_magnitude > 0.98 && pole_magnitude < 1.0,
+                    "{damping} {pole_magnitude}"
+                );
+            }
+            e => panic!("{e:?}"),
+        }
+        // Designed as if TF1 were not a lag (TS = T + Tei): unstable, |z| ~ 1.22. Explicit gains
+        // are analysed and flagged, not rejected.
+        let opt = DampingOptimum::for_mode(mode);
+        let t = table_one(mode, &opt, 0.1, 1.0, 1.5e-3, FreeParameter::Km(1.0)).unwrap();
+        r.km = None;
+        r.gains = Some(ExplicitGains {
+            ti: t.ti,
+            kw: t.kw,
+            km: 1.0,
+            ka: t.ka,
+        });
+        let d = design(&r).unwrap();
+        assert!(d.forced && !d.accepted());
+        assert!(
+            d.check.max_pole_magnitude > 1.2 && d.check.max_pole_magnitude < 1.24,
+            "{}",
+            d.check.max_pole_magnitude
+        );
+        assert!(analyze(&d).is_err());
+    }
+}
+
+#[test]
+fn damping_optimum_reference_values() {
+    // 3rd order, all D = 0.5: 8.1 % overshoot, 2 % settling in 3.3 Te.
+    let te = 1.0;
+    let p3 = DampingOptimum::SPEED.polynomial(te, 3);
+    let s3 = continuous_step(&p3, te, te / 1000.0, 20_000).unwrap();
+    assert!(
+        (s3.overshoot_percent - 8.1).abs() < 0.05,
+        "{}",
+        s3.overshoot_percent
+    );
+    assert!(
+        (s3.settling_time_2pc.unwrap() - 3.3).abs() < 0.05,
+        "{:?}",
+        s3.settling_time_2pc
+    );
+    // 4th order, D2 = 0.38: no overshoot, 2 % settling in 2.3 Te.
+    let p4 = DampingOptimum::POSITION.polynomial(te, 4);
+    let s4 = continuous_step(&p4, te, te / 1000.0, 20_000).unwrap();
+    assert!(s4.overshoot_percent < 1e-6, "{}", s4.overshoot_percent);
+    assert!(
+        (s4.settling_time_2pc.unwrap() - 2.3).abs() < 0.05,
+        "{:?}",
+        s4.settling_time_2pc
+    );
+    // Independent check of continuous_step: 1st order 1/(1 + s), y = 1 - exp(-t).
+    let s1 = continuous_step(&[1.0, 1.0], 1.0, 0.01, 500).unwrap();
+    for (t, y) in s1.time.iter().zip(&s1.output) {
+        // 500 propagated steps of an exact one-step map: round-off grows to a few 1e-14.
+        assert!((y - (1.0 - (-t).exp())).abs() < 1e-12, "{t}: {y}");
+    }
+}
+
+#[test]
+fn structure_a_position_no_continuous_overshoot_and_discrete_overshoot_reported() {
+    let d = design(&request(LoopMode::Position, Structure::Standard)).unwrap();
+    let a = analyze(&d).unwrap();
+    assert!(
+        a.continuous_step.overshoot_percent < 1e-6,
+        "{}",
+        a.continuous_step.overshoot_percent
+    );
+    // The exact sampled loop overshoots by a little (printed in the README): finite and < 1 %.
+    let o = a.step.overshoot_percent;
+    assert!(o.is_finite() && o < 1.0, "{o}");
+    // It does settle, in the same range as the continuous 2.3 Te.
+    let ts = a.step.settling_time_2pc.unwrap() / d.tuning.te;
+    assert!(ts > 1.5 && ts < 4.0, "{ts}");
+}
+
+#[test]
+fn h2_noise_gain_equals_impulse_response_sum() {
+    for s in [
+        Structure::Standard,
+        Structure::AccelerationFeedback(EstimatorKind::Observer),
+    ] {
+        let d = design(&request(LoopMode::Position, s)).unwrap();
+        let lp = ClosedLoop::new(&d.request.drive, LoopMode::Position, &d.cascade).unwrap();
+        let h2 = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF).unwrap();
+        let x0 = nalgebra::DVector::zeros(lp.order());
+        let n = 20_000; // max |z| < 0.91: 0.91^20000 is far below round-off
+        let y = lp.simulate(&x0, n, |k| if k == 0 { [0.0, 0.0, 1.0] } else { [0.0; 3] });
+        let sum: f64 = y.iter().map(|v| v[OUTPUT_TORQUE_REF].powi(2)).sum();
+        assert!(
+            (h2 - sum.sqrt()).abs() <= 1e-9 * h2,
+            "{}: {h2} vs {}",
+            s.name(),
+            sum.sqrt()
+        );
+    }
+}
+
+/// Characteristic polynomial by Faddeev-LeVerrier (ascending, monic), roots by Durand-Kerner:
+/// an algorithm independent of the Schur iteration.
+fn charpoly_roots(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let n = a.nrows();
+    let mut c = vec![0.0; n + 1];
+    c[n] = 1.0;
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    for k in 1..=n {
+        m = a * &m + DMatrix::identity(n, n) * c[n - k + 1];
+        c[n - k] = -(a * &m).trace() / k as f64;
+    }
+    let mut r: Vec<Complex<f64>> = (0..n)
+        .map(|k| Complex::from_polar(0.9, 0.4 + k as f64 * 2.0 * std::f64::consts::PI / n as f64))
+        .collect();
+    let eval = |z: Complex<f64>| {
+        c.iter()
+            .rev()
+            .fold(Complex::new(0.0, 0.0), |acc, &ci| acc * z + ci)
+    };
+    for _ in 0..2000 {
+        for i in 0..n {
+            let mut den = Complex::new(1.0, 0.0);
+            for j in 0..n {
+                if i != j {
+                    den *= r[i] - r[j];
+                }
+            }
+            let ri = r[i];
+            r[i] = ri - eval(ri) / den;
+        }
+    }
+    r
+}
+
+#[test]
+fn schur_poles_equal_characteristic_polynomial_roots() {
+    let d = design(&request(LoopMode::Speed, Structure::Standard)).unwrap();
+    let lp = ClosedLoop::new(&d.request.drive, LoopMode::Speed, &d.cascade).unwrap();
+    let poles = lp.poles().unwrap();
+    assert!(
+        poles.iter().any(|p| p.im.abs() > 0.1),
+        "want a case with complex poles: {poles:?}"
+    );
+    let roots = charpoly_roots(&lp.a);
+    assert_eq!(poles.len(), roots.len());
+    for p in &poles {
+        let best = roots
+            .iter()
+            .map(|r| (r - p).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(best < 1e-8, "{p} not among {roots:?}");
+    }
+    // And the balanced Schur eigenvalues are invariant under a similarity transform.
+    let t = DMatrix::<f64>::from_fn(lp.order(), lp.order(), |i, j| {
+        if i == j {
+            10f64.powi(i as i32)
+        } else if j == i + 1 {
+            0.5
+        } else {
+            0.0
+        }
+    });
+    let b = &t * &lp.a * t.clone().try_inverse().unwrap();
+    let ev = eigenvalues(&b).unwrap();
+    for p in &poles {
+        assert!(ev.iter().any(|e| (e - p).norm() < 1e-8), "{p}");
+    }
+}
+
+#[test]
+fn continuous_poles_are_roots_of_the_polynomial() {
+    let d = design(&request(LoopMode::Position, Structure::Standard)).unwrap();
+    let a = analyze(&d).unwrap();
+    assert_eq!(a.continuous_poles.len(), 4);
+    for s in &a.continuous_poles {
+        let v = a
+            .polynomial
+            .iter()
+            .rev()
+            .fold(Complex::new(0.0, 0.0), |acc, &c| acc * s + c);
+        // |A(s)| relative to the largest term of the sum.
+        let scale: f64 = a
+            .polynomial
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.abs() * s.norm().powi(i as i32))
+            .fold(0.0, f64::max);
+        assert!(v.norm() <= 1e-10 * scale, "{s}: {v}");
+    }
+}
+
+#[test]
+fn low_frequency_stiffness_of_the_position_loop() {
+    // At low frequency the integral alone holds the load: a/m2 -> -TI s / Ka, so the stiffness is
+    // Ka/(TI w) (the integral of wm is the exact position difference, no sampling correction).
+    for s in [
+        Structure::Standard,
+        Structure::AccelerationFeedback(EstimatorKind::Difference),
+    ] {
+        let d = design(&request(LoopMode::Position, s)).unwrap();
+        let lp = ClosedLoop::new(&d.request.drive, LoopMode::Position, &d.cascade).unwrap();
+        let w = 1e-3;
+        let g = lp
+            .frequency_response(INPUT_LOAD, OUTPUT_POSITION, w)
+            .unwrap()
+            .norm();
+        let want = d.tuning.ti * w / d.tuning.ka.unwrap();
+        assert!(
+            (g - want).abs() <= 1e-6 * want,
+            "{}: {g} vs {want}",
+            s.name()
+        );
+    }
+    // Structure C adds the DOB's own integral action: much stiffer at low frequency than A.
+    let a = analyze(&design(&request(LoopMode::Position, Structure::Standard)).unwrap()).unwrap();
+    let c = analyze(&design(&request(LoopMode::Position, Structure::DisturbanceObserver)).unwrap())
+        .unwrap();
+    assert!(c.stiffness.low_frequency > 100.0 * a.stiffness.low_frequency);
+}
+
+#[test]
+fn bad_requests_name_the_field() {
+    // te above the Km = 0 value (6 ms in speed mode for B/ideal, TS = 1.5 ms) -> Km < 0.
+    let mut r = request(
+        LoopMode::Speed,
+        Structure::AccelerationFeedback(EstimatorKind::Ideal),
+    );
+    r.te = Some(7e-3);
+    assert!(matches!(design(&r), Err(DesignError::NegativeKm { .. })));
+    r.te = Some(-1.0);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotPositive { field: "te", .. })
+    ));
+    r.te = Some(3e-3);
+    r.km = Some(1.0);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::OutOfRange { field: "km", .. })
+    ));
+    let mut r = request(LoopMode::Speed, Structure::Standard);
+    r.tf1 = Some(1e-3);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotApplicable { field: "tf1", .. })
+    ));
+    let mut r = request(LoopMode::Speed, Structure::Standard);
+    r.km = Some(0.5);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotApplicable { field: "km", .. })
+    ));
+    let mut r = request(LoopMode::Speed, Structure::DisturbanceObserver);
+    r.tf = Some(0.0);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotPositive { field: "tf", .. })
+    ));
+    let mut r = request(LoopMode::Position, Structure::Standard);
+    r.drive.sample_time = f64::NAN;
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NonFinite {
+            field: "sample_time",
+            ..
+        })
+    ));
+    let mut r = request(LoopMode::Position, Structure::Standard);
+    r.drive.tm = -0.1;
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotPositive { field: "tm", .. })
+    ));
+    let mut r = request(LoopMode::Position, Structure::Standard);
+    r.optimum = Some(DampingOptimum {
+        d2: 0.0,
+        d3: 0.5,
+        d4: 0.5,
+    });
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::NotPositive { field: "d2", .. })
+    ));
+    let mut r = request(LoopMode::Position, Structure::Standard);
+    r.min_damping = Some(1.5);
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::OutOfRange {
+            field: "min_damping",
+            ..
+        })
+    ));
+    let mut r = request(LoopMode::Position, Structure::Standard);
+    r.gains = Some(ExplicitGains {
+        ti: 1e-4,
+        kw: 30.0,
+        km: 0.0,
+        ka: None,
+    });
+    assert!(matches!(
+        design(&r),
+        Err(DesignError::OutOfRange { field: "ka", .. })
+    ));
+    // Messages name the field.
+    let mut r = request(
+        LoopMode::Speed,
+        Structure::AccelerationFeedback(EstimatorKind::Ideal),
+    );
+    r.te = Some(7e-3);
+    let msg = design(&r).unwrap_err().to_string();
+    assert!(msg.contains("`te`") && msg.contains("`km`"), "{msg}");
+}
