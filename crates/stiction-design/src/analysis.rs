@@ -453,7 +453,11 @@ pub fn continuous_step(
     n: usize,
 ) -> Result<StepResponse, DesignError> {
     let order = poly.len().saturating_sub(1);
-    if order == 0 || poly.iter().any(|c| !c.is_finite()) || !(te > 0.0) || !(h > 0.0) {
+    if order == 0
+        || poly.iter().any(|c| !c.is_finite())
+        || !(te.is_finite() && te > 0.0)
+        || !(h.is_finite() && h > 0.0)
+    {
         return Err(DesignError::Numerical(
             "continuous_step needs a finite polynomial of order >= 1",
         ));

@@ -314,6 +314,18 @@ impl Design {
         self.coefficients.cascade::<f32>()
     }
 
+    /// Roots of the equivalent continuous polynomial (1/s).
+    pub fn continuous_poles(&self) -> Result<Vec<nalgebra::Complex<f64>>, DesignError> {
+        crate::linalg::roots(&self.polynomial)
+    }
+
+    /// The exact discrete closed loop of this design (state-space model, see [`ClosedLoop`]).
+    ///
+    /// [`ClosedLoop`]: crate::analysis::ClosedLoop
+    pub fn closed_loop(&self) -> Result<crate::analysis::ClosedLoop, DesignError> {
+        crate::analysis::ClosedLoop::new(&self.request.drive, self.request.mode, &self.cascade)
+    }
+
     /// `true` when the exact loop passed the acceptance rule.
     pub fn accepted(&self) -> bool {
         self.check.accepted

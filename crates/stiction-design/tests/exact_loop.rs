@@ -189,9 +189,9 @@ fn structure_a_position_no_continuous_overshoot_and_discrete_overshoot_reported(
         "{}",
         a.continuous_step.overshoot_percent
     );
-    // The exact sampled loop overshoots by a little (printed in the README): finite and < 1 %.
+    // The exact sampled loop's overshoot is reported; the README states it is below 0.001 %.
     let o = a.step.overshoot_percent;
-    assert!(o.is_finite() && o < 1.0, "{o}");
+    assert!(o.is_finite() && (0.0..1e-3).contains(&o), "{o}");
     // It does settle, in the same range as the continuous 2.3 Te.
     let ts = a.step.settling_time_2pc.unwrap() / d.tuning.te;
     assert!(ts > 1.5 && ts < 4.0, "{ts}");
