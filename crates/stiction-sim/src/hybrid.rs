@@ -435,7 +435,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut f0 = self.rhs_slip(t, &y, u, dir);
         while t < end {
             let h = self.step_size(t, end);
-            if !(h > 1e-15 * t.abs().max(1e-3)) {
+            if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
             let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, &y, &f0, h);
@@ -605,7 +605,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y = [s.m1, s.w, s.a, l.sigma0 * s.z];
         while t < end {
             let h = self.step_size(t, end);
-            if !(h > 1e-15 * t.abs().max(1e-3)) {
+            if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
             let f0 = self.rhs_lugre(&l, t, &y, u);

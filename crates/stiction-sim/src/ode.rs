@@ -4,6 +4,8 @@
 //! * [`rosenbrock4`]: Shampine's 4(3) Rosenbrock method (A-stable, linearly implicit) for the stiff
 //!   LuGre dynamics; one 4x4 LU factorisation per step.
 
+#![allow(clippy::needless_range_loop)] // index loops read clearer for the small fixed arrays
+
 /// Result of one embedded step: the new state, the derivative there (FSAL for DOPRI), and the
 /// vector of local error estimates.
 pub(crate) struct StepOut<const N: usize> {

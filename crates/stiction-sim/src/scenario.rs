@@ -1,1 +1,598 @@
-//! The validated `Scenario`: a drive, a friction model, a test (reference, load) and the structures to compare.
+//! The validated [`Scenario`]: a drive, a friction model, a test (reference, load) and the
+//! structures to compare; and [`Scenario::run`], which designs each structure with
+//! `stiction-design` and simulates it with the [`Engine`] under the `stiction-control` cascade.
+//!
+//! A scenario file (TOML, parsed by the `stiction` binary) is turned into one `Scenario`; every
+//! constraint is checked once by [`Scenario::validate`], with errors named by the file's keys
+//! (`drive.tm must be > 0, got -1`). Everything downstream trusts it.
+//!
+//! Model error: the design uses `design_tm` (the `TM` the engineer believes), the plant the true
+//! `plant.tm`; a file's `drive.tm_error = 0.2` gives `design_tm = 1.2 TM`.
+
+use std::fmt;
+
+use stiction_control::{Cascade, CascadeInput, CascadeOutput, CascadeState};
+use stiction_design::{
+    Design, DesignError, DesignRequest, Drive, LoopMode, Structure, design as run_design, evaluate,
+};
+
+use crate::engine::{Controller, Engine, EngineConfig, Measurement, Trace};
+use crate::error::SimError;
+use crate::friction::{Friction, FrictionModel};
+use crate::plant::Plant;
+use crate::signal::Signal;
+
+/// One structure to design and simulate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructureSpec {
+    /// Display name (unique within the scenario), e.g. `A`, `B observer`.
+    pub name: String,
+    /// The design request (its `drive` is the design model: `design_tm`, not the true `TM`).
+    pub request: DesignRequest,
+}
+
+/// A validated scenario. Build it with a struct literal, then call [`Scenario::validate`]
+/// (the `stiction` binary does both when it reads a file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Name, non-empty.
+    pub name: String,
+    /// Simulated time in s, `> 0`.
+    pub duration: f64,
+    /// Speed or position control.
+    pub mode: LoopMode,
+    /// The true plant (its `tm` is the true `TM`), torque limit, load, cogging.
+    pub plant: Plant,
+    /// Friction model of the plant.
+    pub friction: FrictionModel,
+    /// Sampling time, encoder quantum, seeded noise, integrator.
+    pub engine: EngineConfig,
+    /// `TM` used for the design (s, `> 0`); equals `plant.tm` without model error.
+    pub design_tm: f64,
+    /// Reference: position `aR(t)` in position mode, speed `wR(t)` in speed mode.
+    pub reference: Signal,
+    /// Structures, in report order; names unique.
+    pub structures: Vec<StructureSpec>,
+}
+
+/// A scenario that cannot be run as given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScenarioError {
+    /// A value violates its constraint: `field must be constraint, got value`.
+    Invalid {
+        /// Key path as in the scenario file (`drive.tm`, `structure[2].te`).
+        field: String,
+        /// The constraint in words (`> 0`, `>= friction.coulomb`).
+        constraint: String,
+        /// The offending value, as written.
+        value: String,
+    },
+    /// The design of a structure is impossible (e.g. `te` making `Km < 0`, an unstable loop).
+    Design {
+        /// Structure name.
+        structure: String,
+        /// Why.
+        error: DesignError,
+    },
+    /// A run failed (non-finite state, too many events).
+    Run {
+        /// Structure name.
+        structure: String,
+        /// Why.
+        error: SimError,
+    },
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScenarioError::Invalid {
+                field,
+                constraint,
+                value,
+            } => write!(f, "{field} must be {constraint}, got {value}"),
+            ScenarioError::Design { structure, error } => {
+                write!(f, "structure \"{structure}\": design impossible: {error}")
+            }
+            ScenarioError::Run { structure, error } => {
+                write!(f, "structure \"{structure}\": run failed: {error}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl ScenarioError {
+    /// An [`ScenarioError::Invalid`] for a numeric value.
+    pub fn invalid(field: impl Into<String>, constraint: impl Into<String>, value: f64) -> Self {
+        ScenarioError::Invalid {
+            field: field.into(),
+            constraint: constraint.into(),
+            value: format!("{value}"),
+        }
+    }
+    /// `true` for errors caused by the input (bad value or impossible design), `false` for a
+    /// failed run.
+    pub fn is_input_error(&self) -> bool {
+        !matches!(self, ScenarioError::Run { .. })
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::invalid(field, "> 0", v))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::invalid(field, ">= 0", v))
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ScenarioError::invalid(field, "finite", v))
+    }
+}
+
+/// Validates a signal with the file's key names (`reference.amplitude`, ...).
+pub fn validate_signal(prefix: &str, s: &Signal) -> Result<(), ScenarioError> {
+    let k = |key: &str| format!("{prefix}.{key}");
+    match s {
+        Signal::Constant(v) => finite(&k("value"), *v),
+        Signal::Step { amplitude, start } => {
+            finite(&k("amplitude"), *amplitude)?;
+            non_negative(&k("start"), *start)
+        }
+        Signal::Ramp { slope, start } => {
+            finite(&k("slope"), *slope)?;
+            non_negative(&k("start"), *start)
+        }
+        Signal::Sine {
+            amplitude,
+            frequency_hz,
+            phase,
+            offset,
+        } => {
+            finite(&k("amplitude"), *amplitude)?;
+            positive(&k("frequency"), *frequency_hz)?;
+            finite(&k("phase"), *phase)?;
+            finite(&k("offset"), *offset)
+        }
+        Signal::Trapezoid {
+            distance,
+            max_speed,
+            acceleration,
+            start,
+        }
+        | Signal::TrapezoidSpeed {
+            distance,
+            max_speed,
+            acceleration,
+            start,
+        } => {
+            finite(&k("distance"), *distance)?;
+            positive(&k("max_speed"), *max_speed)?;
+            positive(&k("acceleration"), *acceleration)?;
+            non_negative(&k("start"), *start)
+        }
+        Signal::Table(points) => {
+            if points.is_empty() {
+                return Err(ScenarioError::Invalid {
+                    field: k("file"),
+                    constraint: "a table with at least one row".into(),
+                    value: "no rows".into(),
+                });
+            }
+            for (i, &(t, v)) in points.iter().enumerate() {
+                finite(&k("file time"), t)?;
+                finite(&k("file value"), v)?;
+                if i > 0 && t <= points[i - 1].0 {
+                    return Err(ScenarioError::Invalid {
+                        field: format!("{prefix}.file row {}", i + 1),
+                        constraint: "strictly increasing in time".into(),
+                        value: format!("t = {t} after t = {}", points[i - 1].0),
+                    });
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+impl Scenario {
+    /// The design model of the drive: `design_tm`, and the plant's `TB`, `Tei`, `T`.
+    pub fn design_drive(&self) -> Drive {
+        Drive {
+            tm: self.design_tm,
+            tb: self.plant.tb,
+            tei: self.plant.tei,
+            sample_time: self.engine.sample_time,
+        }
+    }
+
+    /// Checks every constraint once, naming the scenario file's keys.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.name.trim().is_empty() {
+            return Err(ScenarioError::Invalid {
+                field: "name".into(),
+                constraint: "non-empty".into(),
+                value: "\"\"".into(),
+            });
+        }
+        positive("duration", self.duration)?;
+        positive("drive.tm", self.plant.tm)?;
+        positive("drive.tb", self.plant.tb)?;
+        positive("drive.tei", self.plant.tei)?;
+        positive("drive.sample_time", self.engine.sample_time)?;
+        positive("drive.tm (used for design)", self.design_tm)?;
+        if self.duration / self.engine.sample_time > 1e7 {
+            return Err(ScenarioError::invalid(
+                "duration",
+                "at most 1e7 sampling times",
+                self.duration,
+            ));
+        }
+        if self.duration < 2.0 * self.engine.sample_time {
+            return Err(ScenarioError::invalid(
+                "duration",
+                ">= 2 drive.sample_time",
+                self.duration,
+            ));
+        }
+        if let Some(l) = self.plant.torque_limit {
+            positive("drive.torque_limit", l)?;
+        }
+        if let Some(q) = self.engine.encoder_quantum {
+            positive("drive.encoder_resolution", q)?;
+        }
+        if let Some(n) = self.engine.noise {
+            non_negative("drive.noise", n.std_dev)?;
+        }
+        if let Some(c) = &self.plant.cogging {
+            finite("cogging.amplitude", c.amplitude)?;
+            non_negative("cogging.periods", c.periods_per_unit)?;
+            finite("cogging.phase", c.phase)?;
+        }
+        validate_friction(&self.friction)?;
+        validate_signal("reference", &self.reference)?;
+        validate_signal("load", &self.plant.load)?;
+        if self.structures.is_empty() {
+            return Err(ScenarioError::Invalid {
+                field: "structure".into(),
+                constraint: "at least one [[structure]]".into(),
+                value: "none".into(),
+            });
+        }
+        for (i, s) in self.structures.iter().enumerate() {
+            if s.name.trim().is_empty() {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}].name", i + 1),
+                    constraint: "non-empty".into(),
+                    value: "\"\"".into(),
+                });
+            }
+            if self.structures[..i].iter().any(|o| o.name == s.name) {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}].name", i + 1),
+                    constraint: "unique within the scenario".into(),
+                    value: format!("\"{}\" (used twice)", s.name),
+                });
+            }
+            if slug(&s.name).is_empty() {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}].name", i + 1),
+                    constraint: "contain a letter or digit".into(),
+                    value: format!("\"{}\"", s.name),
+                });
+            }
+            if self.structures[..i]
+                .iter()
+                .any(|o| slug(&o.name) == slug(&s.name))
+            {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}].name", i + 1),
+                    constraint: "distinct from the other names after slugging (file names)".into(),
+                    value: format!("\"{}\"", s.name),
+                });
+            }
+            if s.request.mode != self.mode {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}]", i + 1),
+                    constraint: "designed for the scenario's reference.mode".into(),
+                    value: format!("{:?}", s.request.mode),
+                });
+            }
+        }
+        // The engine and the plant repeat their own checks (defence in depth; names differ).
+        self.plant
+            .validate()
+            .and_then(|_| self.friction.validate())
+            .and_then(|_| self.engine.validate())
+            .map_err(|e| ScenarioError::invalid(e.param, e.constraint, e.value))?;
+        Ok(())
+    }
+
+    /// Designs structure `i` (the exact-loop check applies unless its gains are explicit, then a
+    /// failed check is reported in [`Design::check`]).
+    pub fn design(&self, i: usize) -> Result<Design, ScenarioError> {
+        let s = &self.structures[i];
+        let r = if s.request.gains.is_some() {
+            evaluate(&s.request)
+        } else {
+            run_design(&s.request)
+        };
+        r.map_err(|error| ScenarioError::Design {
+            structure: s.name.clone(),
+            error,
+        })
+    }
+
+    /// Designs and simulates structure `i`.
+    pub fn run(&self, i: usize) -> Result<Run, ScenarioError> {
+        let design = self.design(i)?;
+        self.run_design(i, design)
+    }
+
+    /// Simulates structure `i` with a given design.
+    pub fn run_design(&self, i: usize, design: Design) -> Result<Run, ScenarioError> {
+        let name = &self.structures[i].name;
+        let err = |error: SimError| ScenarioError::Run {
+            structure: name.clone(),
+            error,
+        };
+        let engine = Engine::new(self.plant.clone(), self.friction, self.engine)
+            .map_err(|e| err(SimError::Param(e)))?;
+        let mut ctl = CascadeController::new(design.cascade);
+        let trace = engine
+            .run(&mut ctl, &self.reference, self.duration)
+            .map_err(err)?;
+        Ok(Run {
+            structure: name.clone(),
+            design,
+            trace,
+        })
+    }
+
+    /// `true` if the friction model has an exact stick mode (all but none and LuGre).
+    pub fn has_stick_mode(&self) -> bool {
+        self.friction.breakaway().is_some()
+    }
+}
+
+fn validate_friction(f: &FrictionModel) -> Result<(), ScenarioError> {
+    let levels = |ms: f64, mc: f64, kv: f64| -> Result<(), ScenarioError> {
+        non_negative("friction.coulomb", mc)?;
+        non_negative("friction.static", ms)?;
+        if ms < mc {
+            return Err(ScenarioError::invalid(
+                "friction.static",
+                format!(">= friction.coulomb ({mc})"),
+                ms,
+            ));
+        }
+        non_negative("friction.viscous", kv)
+    };
+    match f {
+        FrictionModel::None => Ok(()),
+        FrictionModel::CoulombViscous(c) => {
+            non_negative("friction.coulomb", c.coulomb)?;
+            non_negative("friction.viscous", c.viscous)
+        }
+        FrictionModel::Karnopp(k) => levels(k.breakaway, k.coulomb, k.viscous),
+        FrictionModel::Stribeck(s) => {
+            levels(s.breakaway, s.coulomb, s.viscous)?;
+            positive("friction.stribeck_speed", s.stribeck_speed)?;
+            positive("friction.exponent", s.exponent)
+        }
+        FrictionModel::LuGre(l) => {
+            levels(l.curve.breakaway, l.curve.coulomb, l.sigma2)?;
+            positive("friction.static", l.curve.breakaway)?;
+            positive("friction.stribeck_speed", l.curve.stribeck_speed)?;
+            positive("friction.exponent", l.curve.exponent)?;
+            positive("friction.sigma0", l.sigma0)?;
+            non_negative("friction.sigma1", l.sigma1)
+        }
+    }
+}
+
+/// The result of one structure in one scenario.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// Structure name.
+    pub structure: String,
+    /// Its design.
+    pub design: Design,
+    /// The recorded run.
+    pub trace: Trace,
+}
+
+/// File-name slug: lower-case ASCII letters and digits, other runs of characters as one `-`.
+pub fn slug(name: &str) -> String {
+    let mut s = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            s.push(c.to_ascii_lowercase());
+        } else if !s.is_empty() && !s.ends_with('-') {
+            s.push('-');
+        }
+    }
+    while s.ends_with('-') {
+        s.pop();
+    }
+    s
+}
+
+/// Channels reported by [`CascadeController`], in order.
+pub const CHANNELS: [&str; 5] = [
+    "speed_ref",
+    "integral",
+    "accel_estimate",
+    "disturbance_estimate",
+    "saturated",
+];
+
+/// Index of a channel in [`CHANNELS`].
+pub fn channel_index(name: &str) -> Option<usize> {
+    CHANNELS.iter().position(|c| *c == name)
+}
+
+/// Adapter: the `stiction-control` cascade (f64) as an engine [`Controller`].
+///
+/// Channels ([`CHANNELS`]): `speed_ref` (`wR[k]`), `integral` (`I[k]`), `accel_estimate`
+/// (`mae[k]`, 0 without an estimator), `disturbance_estimate` (`m2e[k]`, 0 without a DOB),
+/// `saturated` (1 when the torque limit cut the output). Whether the estimates exist is
+/// [`CascadeController::has_estimator`] / [`CascadeController::has_dob`].
+#[derive(Clone, Debug)]
+pub struct CascadeController {
+    cascade: Cascade<f64>,
+    state: CascadeState<f64>,
+    last: CascadeOutput<f64>,
+}
+
+impl CascadeController {
+    /// A controller at rest.
+    pub fn new(cascade: Cascade<f64>) -> Self {
+        Self {
+            cascade,
+            state: CascadeState::default(),
+            last: CascadeOutput::default(),
+        }
+    }
+    /// `true` if the cascade has an acceleration-torque estimator (structure B).
+    pub fn has_estimator(&self) -> bool {
+        self.cascade.estimator.is_some()
+    }
+    /// `true` if the cascade has a disturbance observer (structure C).
+    pub fn has_dob(&self) -> bool {
+        self.cascade.dob.is_some()
+    }
+}
+
+impl Controller for CascadeController {
+    #[inline]
+    fn update(&mut self, m: &Measurement) -> f64 {
+        self.last = self.cascade.update(
+            &mut self.state,
+            CascadeInput {
+                reference: m.reference,
+                position: m.position,
+                measured_accel_torque: m.accel_torque,
+            },
+        );
+        self.last.output
+    }
+    fn channels(&self) -> &[&'static str] {
+        &CHANNELS
+    }
+    fn report(&self, out: &mut [f64]) {
+        let o = &self.last;
+        let vals = [
+            o.speed_ref,
+            o.pi.integral,
+            o.accel_estimate.unwrap_or(0.0),
+            o.disturbance_estimate.unwrap_or(0.0),
+            if o.pi.saturated { 1.0 } else { 0.0 },
+        ];
+        for (d, v) in out.iter_mut().zip(vals) {
+            *d = v;
+        }
+    }
+}
+
+/// The project's default drive and test: `TM = 0.1 s`, `TB = 1 s`, `Tei = 0.5 ms`, `T = 1 ms`,
+/// Karnopp `mS = 0.1`, `mC = 0.07`, `kv = 0.01`; a position step of `amplitude` at `t = 0`, 1 s,
+/// structures A, B with each estimator, and C at their default designs.
+pub fn default_step(amplitude: f64) -> Scenario {
+    let plant = Plant::default();
+    let engine = EngineConfig::default();
+    let drive = Drive::default();
+    let structures = Structure::ALL
+        .iter()
+        .map(|&s| StructureSpec {
+            name: s.name(),
+            request: DesignRequest::new(drive, LoopMode::Position, s),
+        })
+        .collect();
+    Scenario {
+        name: "default drive, small position step".into(),
+        duration: 1.0,
+        mode: LoopMode::Position,
+        plant,
+        friction: FrictionModel::default(),
+        engine,
+        design_tm: drive.tm,
+        reference: Signal::Step {
+            amplitude,
+            start: 0.0,
+        },
+        structures,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slug_is_file_safe() {
+        assert_eq!(slug("B/filtered-difference"), "b-filtered-difference");
+        assert_eq!(slug("  A  "), "a");
+        assert_eq!(slug("B observer (13)"), "b-observer-13");
+        assert_eq!(slug("//"), "");
+    }
+
+    #[test]
+    fn validation_names_the_file_key() {
+        let mut s = default_step(0.001);
+        s.validate().unwrap();
+        s.plant.tm = -1.0;
+        assert_eq!(
+            s.validate().unwrap_err().to_string(),
+            "drive.tm must be > 0, got -1"
+        );
+        let mut s = default_step(0.001);
+        s.friction = FrictionModel::Karnopp(crate::Karnopp {
+            breakaway: 0.05,
+            coulomb: 0.07,
+            viscous: 0.0,
+        });
+        assert_eq!(
+            s.validate().unwrap_err().to_string(),
+            "friction.static must be >= friction.coulomb (0.07), got 0.05"
+        );
+        let mut s = default_step(0.001);
+        let dup = s.structures[0].clone();
+        s.structures.push(dup);
+        assert!(s.validate().unwrap_err().to_string().contains("unique"));
+    }
+
+    #[test]
+    fn adapter_runs_the_same_cascade_as_a_direct_loop() {
+        // The adapter must not change what the cascade computes: replaying the recorded
+        // measurements through a fresh cascade gives the recorded torque references bit for bit.
+        let s = default_step(0.001);
+        let run = s.run(0).unwrap();
+        let tr = &run.trace;
+        let mut st = CascadeState::default();
+        for k in 0..tr.len() {
+            let o = run.design.cascade.update(
+                &mut st,
+                CascadeInput {
+                    reference: tr.reference[k],
+                    position: tr.position_measured[k],
+                    measured_accel_torque: 0.0,
+                },
+            );
+            assert_eq!(o.output, tr.torque_ref[k], "k = {k}");
+        }
+    }
+}

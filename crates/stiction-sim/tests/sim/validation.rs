@@ -1,1 +1,372 @@
-//! todo
+//! Bad input: every validation error names the parameter and the constraint; non-finite controller
+//! output stops the run with an error naming the time.
+
+use crate::common::OpenLoop;
+use stiction_sim::{
+    Cogging, CoulombViscous, Engine, EngineConfig, FrictionModel, InitialState, IntegratorConfig,
+    Karnopp, LuGre, Noise, Plant, Signal, SimError, Stribeck,
+};
+
+fn plant_err(p: Plant) -> (&'static str, &'static str) {
+    let e = Engine::new(p, FrictionModel::None, EngineConfig::default()).unwrap_err();
+    (e.param, e.constraint)
+}
+
+#[test]
+fn plant_parameters_are_validated() {
+    let d = Plant::default;
+    assert_eq!(plant_err(Plant { tm: -1.0, ..d() }), ("plant.tm", "> 0"));
+    assert_eq!(
+        plant_err(Plant {
+            tm: f64::NAN,
+            ..d()
+        }),
+        ("plant.tm", "finite")
+    );
+    assert_eq!(plant_err(Plant { tb: 0.0, ..d() }), ("plant.tb", "> 0"));
+    assert_eq!(
+        plant_err(Plant {
+            tei: f64::INFINITY,
+            ..d()
+        }),
+        ("plant.tei", "finite")
+    );
+    assert_eq!(
+        plant_err(Plant {
+            torque_limit: Some(0.0),
+            ..d()
+        }),
+        ("plant.torque_limit", "> 0")
+    );
+    let cog = Cogging {
+        amplitude: 0.01,
+        periods_per_unit: 4.0,
+        phase: 0.0,
+    };
+    for (c, name) in [
+        (
+            Cogging {
+                amplitude: f64::NAN,
+                ..cog
+            },
+            "plant.cogging.amplitude",
+        ),
+        (
+            Cogging {
+                periods_per_unit: f64::INFINITY,
+                ..cog
+            },
+            "plant.cogging.periods_per_unit",
+        ),
+        (
+            Cogging {
+                phase: f64::NAN,
+                ..cog
+            },
+            "plant.cogging.phase",
+        ),
+    ] {
+        assert_eq!(
+            plant_err(Plant {
+                cogging: Some(c),
+                ..d()
+            }),
+            (name, "finite")
+        );
+    }
+    assert_eq!(
+        plant_err(Plant {
+            load: Signal::Table(vec![(0.0, 1.0), (-1.0, 2.0)]),
+            ..d()
+        }),
+        ("plant.load", "a table with strictly increasing times")
+    );
+    assert_eq!(
+        plant_err(Plant {
+            load: Signal::Table(vec![]),
+            ..d()
+        }),
+        ("plant.load", "a non-empty table")
+    );
+    assert_eq!(
+        plant_err(Plant {
+            load: Signal::Sine {
+                amplitude: 1.0,
+                frequency_hz: -1.0,
+                phase: 0.0,
+                offset: 0.0
+            },
+            ..d()
+        }),
+        ("plant.load", ">= 0")
+    );
+    assert_eq!(
+        plant_err(Plant {
+            load: Signal::Trapezoid {
+                distance: 1.0,
+                max_speed: 0.0,
+                acceleration: 1.0,
+                start: 0.0
+            },
+            ..d()
+        }),
+        ("plant.load", "> 0")
+    );
+    let e = Engine::new(
+        Plant { tm: -1.0, ..d() },
+        FrictionModel::None,
+        EngineConfig::default(),
+    )
+    .unwrap_err();
+    assert_eq!(e.to_string(), "plant.tm must be > 0, got -1");
+}
+
+fn friction_err(f: FrictionModel) -> (&'static str, &'static str) {
+    let e = Engine::new(Plant::default(), f, EngineConfig::default()).unwrap_err();
+    (e.param, e.constraint)
+}
+
+#[test]
+fn friction_parameters_are_validated() {
+    let k = Karnopp::default();
+    assert_eq!(
+        friction_err(
+            Karnopp {
+                breakaway: 0.06,
+                ..k
+            }
+            .into()
+        ),
+        ("friction.karnopp.breakaway", ">= the Coulomb torque")
+    );
+    assert_eq!(
+        friction_err(
+            Karnopp {
+                coulomb: -0.01,
+                breakaway: 0.0,
+                ..k
+            }
+            .into()
+        ),
+        ("friction.karnopp.coulomb", ">= 0")
+    );
+    assert_eq!(
+        friction_err(Karnopp { viscous: -1.0, ..k }.into()),
+        ("friction.karnopp.viscous", ">= 0")
+    );
+    assert_eq!(
+        friction_err(
+            CoulombViscous {
+                coulomb: -1.0,
+                viscous: 0.0
+            }
+            .into()
+        ),
+        ("friction.coulomb_viscous.coulomb", ">= 0")
+    );
+    let s = Stribeck::default();
+    assert_eq!(
+        friction_err(
+            Stribeck {
+                stribeck_speed: -1e-3,
+                ..s
+            }
+            .into()
+        ),
+        ("friction.stribeck.stribeck_speed", "> 0")
+    );
+    assert_eq!(
+        friction_err(Stribeck { exponent: 0.0, ..s }.into()),
+        ("friction.stribeck.exponent", "> 0")
+    );
+    assert_eq!(
+        friction_err(
+            Stribeck {
+                breakaway: f64::NAN,
+                ..s
+            }
+            .into()
+        ),
+        ("friction.stribeck.breakaway", "finite")
+    );
+    let l = LuGre::default();
+    assert_eq!(
+        friction_err(LuGre { sigma0: 0.0, ..l }.into()),
+        ("friction.lugre.sigma0", "> 0")
+    );
+    assert_eq!(
+        friction_err(LuGre { sigma1: -1.0, ..l }.into()),
+        ("friction.lugre.sigma1", ">= 0")
+    );
+    assert_eq!(
+        friction_err(LuGre { sigma2: -1.0, ..l }.into()),
+        ("friction.lugre.sigma2", ">= 0")
+    );
+    assert_eq!(
+        friction_err(
+            LuGre {
+                curve: Stribeck {
+                    breakaway: 0.0,
+                    coulomb: 0.0,
+                    ..s
+                },
+                ..l
+            }
+            .into()
+        ),
+        ("friction.lugre.breakaway", "> 0")
+    );
+}
+
+fn config_err(c: EngineConfig) -> (&'static str, &'static str) {
+    let e = Engine::new(Plant::default(), FrictionModel::None, c).unwrap_err();
+    (e.param, e.constraint)
+}
+
+#[test]
+fn engine_settings_are_validated() {
+    let d = EngineConfig::default;
+    let i = IntegratorConfig::default();
+    assert_eq!(
+        config_err(EngineConfig {
+            sample_time: 0.0,
+            ..d()
+        }),
+        ("engine.sample_time", "> 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            encoder_quantum: Some(-1.0),
+            ..d()
+        }),
+        ("engine.encoder_quantum", "> 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            noise: Some(Noise {
+                std_dev: -1.0,
+                seed: 1
+            }),
+            ..d()
+        }),
+        ("engine.noise.std_dev", ">= 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            integrator: IntegratorConfig { rtol: 0.0, ..i },
+            ..d()
+        }),
+        ("integrator.rtol", "> 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            integrator: IntegratorConfig {
+                atol: f64::NAN,
+                ..i
+            },
+            ..d()
+        }),
+        ("integrator.atol", "finite")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            integrator: IntegratorConfig {
+                fixed_step: Some(0.0),
+                ..i
+            },
+            ..d()
+        }),
+        ("integrator.fixed_step", "> 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            integrator: IntegratorConfig {
+                event_tolerance: -1.0,
+                ..i
+            },
+            ..d()
+        }),
+        ("integrator.event_tolerance", "> 0")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            integrator: IntegratorConfig {
+                max_events_per_sample: 0,
+                ..i
+            },
+            ..d()
+        }),
+        ("integrator.max_events_per_sample", ">= 1")
+    );
+    assert_eq!(
+        config_err(EngineConfig {
+            initial: InitialState {
+                speed: f64::NAN,
+                ..InitialState::default()
+            },
+            ..d()
+        }),
+        ("initial.speed", "finite")
+    );
+}
+
+#[test]
+fn run_arguments_are_validated() {
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::default(),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let mut c = OpenLoop(|_| 0.0);
+    match e.run(&mut c, &Signal::Constant(0.0), 0.0) {
+        Err(SimError::Param(p)) => assert_eq!((p.param, p.constraint), ("run.duration", "> 0")),
+        other => panic!("{other:?}"),
+    }
+    match e.run(&mut c, &Signal::Constant(f64::NAN), 1.0) {
+        Err(SimError::Param(p)) => assert_eq!((p.param, p.constraint), ("run.reference", "finite")),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn non_finite_controller_output_stops_the_run_naming_the_time() {
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::default(),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut c =
+            OpenLoop(move |m: &stiction_sim::Measurement| if m.k == 37 { bad } else { 0.2 });
+        let err = e.run(&mut c, &Signal::Constant(0.0), 0.1).unwrap_err();
+        assert_eq!(
+            err,
+            SimError::NonFinite {
+                what: "controller output",
+                time: 37.0 * 1e-3
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "non-finite controller output at t = 0.037 s"
+        );
+    }
+}
+
+#[test]
+fn a_diverging_plant_state_is_an_error_not_a_recorded_nan() {
+    // A huge but finite torque reference makes the state overflow to infinity.
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::None,
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let mut c = OpenLoop(|m: &stiction_sim::Measurement| if m.k >= 3 { 1e306 } else { 0.0 });
+    match e.run(&mut c, &Signal::Constant(0.0), 0.1) {
+        Err(SimError::NonFinite { time, .. }) => assert!((3e-3..=5e-3).contains(&time), "{time}"),
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+}
