@@ -78,6 +78,10 @@ fn estimator_error<F: Real>(e: AccelerationEstimator<F>, from: usize, u: f64) ->
             worst = worst.max((mae.to_f64() - exact).abs() / exact);
         }
     }
+    eprintln!(
+        "{} (from k = {from}): worst relative error {worst:e}",
+        core::any::type_name::<F>()
+    );
     worst
 }
 
