@@ -19,17 +19,13 @@ fn main() -> Result<(), DesignError> {
                 .or(f.tf2)
                 .or(f.teo)
                 .map_or("-".to_string(), |v| {
-                    format!(
-                        "TF{} = {:.0}",
-                        match s {
-                            Structure::DisturbanceObserver => "",
-                            Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) =>
-                                "1",
-                            Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => "2",
-                            _ => "eo",
-                        },
-                        v * 1e3
-                    )
+                    let name = match s {
+                        Structure::DisturbanceObserver => "TF",
+                        Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => "TF1",
+                        Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => "TF2",
+                        _ => "Teo",
+                    };
+                    format!("{name} = {:.0}", v * 1e3)
                 });
             println!(
                 "| {} | {} | {} | {:.2} | {:.3} | {:.4e} | {:.2} | {} | {:.5} | {:.3} | {:.3} | {:.2} / {:.3} | {:.2} | {:.4e} | {:.3e} | {:.3e} at {:.0} rad/s |",

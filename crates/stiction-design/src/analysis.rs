@@ -24,8 +24,10 @@ pub const OUTPUT_TORQUE_REF: usize = 0;
 pub const OUTPUT_TORQUE: usize = 1;
 /// Output index of the speed `w(kT)`.
 pub const OUTPUT_SPEED: usize = 2;
+/// Output index of the measured speed `wm[k]` (eq. 1, what the controller sees, noise included).
+pub const OUTPUT_MEASURED_SPEED: usize = 3;
 /// Output index of the position `a(kT)` (position mode only).
-pub const OUTPUT_POSITION: usize = 3;
+pub const OUTPUT_POSITION: usize = 4;
 
 /// Poles below this magnitude decay by 5x or more per sample and do not count for the damping
 /// criterion (their damping ratio is meaningless for the loop's behaviour).
@@ -47,7 +49,7 @@ pub enum StateKind {
 
 /// The exact discrete closed loop `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]` at the
 /// sampling instants, with inputs `u = (reference, load, noise)` and outputs
-/// `y = (m1R, m1, w[, a])` (see the `INPUT_*` / `OUTPUT_*` indices).
+/// `y = (m1R, m1, w, wm[, a])` (see the `INPUT_*` / `OUTPUT_*` indices).
 ///
 /// State order: plant `m1, w` (then `a` in position mode), then the controller states in the order
 /// of `CascadeState::export` for this cascade. In speed mode the absolute position is removed by
@@ -65,7 +67,7 @@ pub struct ClosedLoop {
     pub a: DMatrix<f64>,
     /// Input matrix (columns: reference, load, noise).
     pub b: DMatrix<f64>,
-    /// Output matrix (rows: m1R, m1, w[, a]).
+    /// Output matrix (rows: m1R, m1, w, wm[, a]).
     pub c: DMatrix<f64>,
     /// Feedthrough.
     pub d: DMatrix<f64>,
@@ -129,7 +131,7 @@ impl Prober<'_> {
             };
             xn.push(v - shift);
         }
-        let mut y = vec![m1r, m1, w];
+        let mut y = vec![m1r, m1, w, out.speed_meas];
         if np == 3 {
             y.push(a);
         }
@@ -167,7 +169,7 @@ impl ClosedLoop {
         };
         let np = pr.np();
         let n = np + nc;
-        let ny = np + 1;
+        let ny = np + 2;
         let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
         if x0.iter().chain(&y0).any(|v| *v != 0.0) {
             return Err(DesignError::Numerical(

@@ -3,7 +3,8 @@
 
 use nalgebra::{Complex, DMatrix};
 use stiction_design::analysis::{
-    INPUT_LOAD, INPUT_NOISE, OUTPUT_POSITION, OUTPUT_TORQUE_REF, continuous_step,
+    INPUT_LOAD, INPUT_NOISE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION, OUTPUT_SPEED,
+    OUTPUT_TORQUE_REF, continuous_step,
 };
 use stiction_design::linalg::eigenvalues;
 use stiction_design::*;
@@ -332,6 +333,27 @@ fn low_frequency_stiffness_of_the_position_loop() {
             s.name()
         );
     }
+    // Speed loop: the measured speed wm obeys wm/m2 -> -TI s exactly; the sampled speed w(kT)
+    // differs from the interval average wm by a sampling offset (0.4 % here), so it only approximately.
+    let d = design(&request(LoopMode::Speed, Structure::Standard)).unwrap();
+    let lp = ClosedLoop::new(&d.request.drive, LoopMode::Speed, &d.cascade).unwrap();
+    let w = 1e-3;
+    let gm = lp
+        .frequency_response(INPUT_LOAD, OUTPUT_MEASURED_SPEED, w)
+        .unwrap()
+        .norm();
+    assert!(
+        (gm - d.tuning.ti * w).abs() <= 1e-6 * d.tuning.ti * w,
+        "{gm}"
+    );
+    let gw = lp
+        .frequency_response(INPUT_LOAD, OUTPUT_SPEED, w)
+        .unwrap()
+        .norm();
+    assert!(
+        (gw - d.tuning.ti * w).abs() <= 1e-2 * d.tuning.ti * w,
+        "{gw}"
+    );
     // Structure C adds the DOB's own integral action: much stiffer at low frequency than A.
     let a = analyze(&design(&request(LoopMode::Position, Structure::Standard)).unwrap()).unwrap();
     let c = analyze(&design(&request(LoopMode::Position, Structure::DisturbanceObserver)).unwrap())
