@@ -1,1 +1,77 @@
-fn main() {}
+//! A 1-s run at T = 1 ms under structure A (P position + modified PI speed, Table I gains for the
+//! project defaults), with Stribeck friction and with LuGre friction, at the default accuracy.
+//!
+//! Scenario: position step of 0.01 at t = 0, load step of 0.03 at t = 0.5003 s (inside an interval).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use stiction_control::{AntiWindup, Cascade, Mode, ModifiedPi, PositionP, SpeedDifferentiator};
+use stiction_sim::{
+    CascadeController, Engine, EngineConfig, FrictionModel, LuGre, Plant, Signal, Stribeck,
+};
+
+/// Table I, position loop, Km = 0: TS = T + Tei, D2 = 0.38, D3 = D4 = 0.5,
+/// Te = TS/(D4 D3 D2), TI = D3 D2^2 Te^2/TM, Kw = D2 Te/TI, Ka = TB/Te.
+fn controller(plant: &Plant, t: f64) -> CascadeController {
+    let (d2, d3, d4) = (0.38, 0.5, 0.5);
+    let ts = t + plant.tei;
+    let te = ts / (d4 * d3 * d2);
+    let ti = d3 * d2 * d2 * te * te / plant.tm;
+    let kw = d2 * te / ti;
+    let ka = plant.tb / te;
+    let cascade = Cascade::try_new(
+        Mode::Position(PositionP::try_new(ka).unwrap()),
+        SpeedDifferentiator::try_new(plant.tb / t).unwrap(),
+        ModifiedPi::try_new(t / ti, kw, 0.0, None, AntiWindup::None).unwrap(),
+        None,
+        None,
+    )
+    .unwrap();
+    CascadeController::try_new(cascade).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let plant = Plant {
+        load: Signal::Step {
+            amplitude: 0.03,
+            start: 0.5003,
+        },
+        ..Plant::default()
+    };
+    let cfg = EngineConfig::default();
+    let reference = Signal::Step {
+        amplitude: 0.01,
+        start: 0.0,
+    };
+    for (name, friction) in [
+        (
+            "run_1s_stribeck",
+            FrictionModel::Stribeck(Stribeck::default()),
+        ),
+        ("run_1s_lugre", FrictionModel::LuGre(LuGre::default())),
+    ] {
+        let engine = Engine::new(plant.clone(), friction, cfg).unwrap();
+        let mut ctl = controller(&plant, cfg.sample_time);
+        let tr = engine.run(&mut ctl, &reference, 1.0).unwrap();
+        let stuck = tr
+            .mode
+            .iter()
+            .filter(|m| **m == stiction_sim::FrictionMode::Stuck)
+            .count();
+        eprintln!(
+            "{name}: {} samples, {} integration steps, {stuck} stuck samples, final position {:.6}",
+            tr.len(),
+            tr.steps,
+            tr.position.last().unwrap()
+        );
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                ctl.reset();
+                black_box(engine.run(&mut ctl, black_box(&reference), 1.0).unwrap())
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

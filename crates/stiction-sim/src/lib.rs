@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+mod cascade;
 pub mod engine;
 pub mod error;
 pub mod friction;
@@ -12,6 +13,7 @@ pub mod plant;
 pub mod scenario;
 pub mod signal;
 
+pub use cascade::CascadeController;
 pub use engine::{Controller, Engine, EngineConfig, Measurement, Noise, Trace};
 pub use error::{ParamError, SimError};
 pub use friction::{CoulombViscous, Friction, FrictionModel, Karnopp, LuGre, NoFriction, Stribeck};

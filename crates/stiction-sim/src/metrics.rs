@@ -1,1 +1,562 @@
-//! Metrics of a recorded run (IAE, ISE, ITAE, step-response figures, stick-slip and friction figures).
+//! Metrics of a recorded run (IAE, ISE, ITAE, step-response figures, stick-slip and friction
+//! figures), computed from a [`Trace`] at its sampling instants `t_k = kT`, `k = 0..=n`.
+//!
+//! Notation: `y_k` is the controlled output, the *true* position `a(kT)` in position mode or the
+//! true speed `w(kT)` in speed mode; `r_k` the reference; `e_k = r_k - y_k` the control error. The
+//! *window* is the steady-state part of the run, the samples with `t_k >= window_start`
+//! (default: the second half). Every definition is repeated in the README. A figure that does not
+//! apply to the run (no step, no reversal, no load step, ...) is `None`; nothing is ever NaN.
+
+use stiction_design::LoopMode;
+
+use crate::engine::Trace;
+use crate::hybrid::FrictionMode;
+
+/// What the metrics need beyond the trace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetricsConfig {
+    /// Speed or position mode (selects `y`).
+    pub mode: LoopMode,
+    /// Start of the steady-state window in s (default: half the run).
+    pub window_start: f64,
+    /// Time of a load-torque step, if the test has one (s).
+    pub load_step: Option<f64>,
+    /// For models without an exact stick mode (LuGre, none): a sample counts as stuck when
+    /// `|w| < stick_speed` (per-unit speed). Ignored when the trace has `Stuck` modes.
+    pub stick_speed: f64,
+    /// `TB` in s (to turn a position reference into a speed for reversal detection).
+    pub tb: f64,
+}
+
+/// Default `stick_speed` for dynamic friction: 1e-4 per-unit speed (well below any scenario's
+/// reference speed, well above the bristle rate of pre-sliding, see the README).
+pub const DEFAULT_STICK_SPEED: f64 = 1e-4;
+/// Band of the settling time: 2 % of the step.
+pub const SETTLING_BAND: f64 = 0.02;
+/// Band of the recovery time after a load step: 10 % of the peak deviation.
+pub const RECOVERY_BAND: f64 = 0.1;
+
+/// A detected stick-slip (hunting) limit cycle in the window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitCycle {
+    /// Half the peak-to-peak excursion of `y` in the window (per-unit).
+    pub amplitude: f64,
+    /// Mean time between successive upward crossings of the window mean of `y` (s).
+    pub period: f64,
+}
+
+/// Every metric of one run. Units: time in s, errors in the unit of `y` (per-unit position or
+/// speed), torque per-unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metrics {
+    /// `IAE = T sum_{k<n} |e_k|`.
+    pub iae: f64,
+    /// `ISE = T sum_{k<n} e_k^2`.
+    pub ise: f64,
+    /// `ITAE = T sum_{k<n} t_k |e_k|`.
+    pub itae: f64,
+    /// `max_k |e_k|`.
+    pub max_abs_error: f64,
+    /// `e_n`, the error at the last sample.
+    pub final_error: f64,
+    /// Mean of `e` over the window.
+    pub steady_state_error: f64,
+    /// Step figures apply when the reference is constant (`= r_n`) over the window and
+    /// `D = r_n - y_0 != 0`: overshoot `100 max(0, max_k (y_k - r_n)/D)` in percent.
+    pub overshoot_percent: Option<f64>,
+    /// Time from the first sample with `(y - y_0)/D >= 0.1` to the first with `>= 0.9`.
+    pub rise_time: Option<f64>,
+    /// Time from the step's start `t_0` (first sample with `r_k != y_0`) to the sample after the
+    /// last one with `|y_k - r_n| > 0.02 |D|`; `None` if the last sample is outside the band.
+    pub settling_time: Option<f64>,
+    /// Entries into stick after the first motion (the initial rest is not counted).
+    pub stick_phases: usize,
+    /// `T` times the number of stuck samples `k < n` after the first motion.
+    pub stuck_time: f64,
+    /// A stick-slip limit cycle in the window: at least 2 entries into stick and at least 3
+    /// upward crossings of the window mean of `y`.
+    pub limit_cycle: Option<LimitCycle>,
+    /// Speed mode with a constant reference over the window: RMS of `w - mean(w)` in the window.
+    pub speed_ripple_rms: Option<f64>,
+    /// Same condition: `max w - min w` in the window.
+    pub speed_ripple_pp: Option<f64>,
+    /// Number of reversals of the speed reference (sign changes, zeros skipped).
+    pub reversals: usize,
+    /// Largest, over the reversals, of the longest contiguous stuck stretch within the
+    /// reversal's neighbourhood (half-way to the neighbouring reversals, or the run's ends).
+    pub flat_spot_duration: Option<f64>,
+    /// Largest `|e|` within those neighbourhoods.
+    pub reversal_peak_error: Option<f64>,
+    /// With a load step at `t_L` (sample `k_L`, first `t_k >= t_L`): `max_{k >= k_L} |e_k - e_{k_L}|`.
+    pub load_peak_deviation: Option<f64>,
+    /// Time from `t_L` to the sample after the last one with `|e_k - e_{k_L}|` above 10 % of the
+    /// peak deviation; `None` if the last sample is still above.
+    pub load_recovery_time: Option<f64>,
+    /// RMS of the torque reference `m1R` over the run (`k < n`).
+    pub torque_ref_rms: f64,
+    /// RMS of `m1R - mean(m1R)` over the window: the noise cost.
+    pub torque_noise_rms: f64,
+}
+
+impl Metrics {
+    /// Names and values of every scalar metric, in a fixed order (for tables, JSON, CSV).
+    /// Limit-cycle figures appear as `limit_cycle_amplitude` and `limit_cycle_period`.
+    pub fn fields(&self) -> Vec<(&'static str, Option<f64>)> {
+        vec![
+            ("iae", Some(self.iae)),
+            ("ise", Some(self.ise)),
+            ("itae", Some(self.itae)),
+            ("max_abs_error", Some(self.max_abs_error)),
+            ("final_error", Some(self.final_error)),
+            ("steady_state_error", Some(self.steady_state_error)),
+            ("overshoot_percent", self.overshoot_percent),
+            ("rise_time", self.rise_time),
+            ("settling_time", self.settling_time),
+            ("stick_phases", Some(self.stick_phases as f64)),
+            ("stuck_time", Some(self.stuck_time)),
+            (
+                "limit_cycle",
+                Some(if self.limit_cycle.is_some() { 1.0 } else { 0.0 }),
+            ),
+            (
+                "limit_cycle_amplitude",
+                self.limit_cycle.map(|c| c.amplitude),
+            ),
+            ("limit_cycle_period", self.limit_cycle.map(|c| c.period)),
+            ("speed_ripple_rms", self.speed_ripple_rms),
+            ("speed_ripple_pp", self.speed_ripple_pp),
+            ("reversals", Some(self.reversals as f64)),
+            ("flat_spot_duration", self.flat_spot_duration),
+            ("reversal_peak_error", self.reversal_peak_error),
+            ("load_peak_deviation", self.load_peak_deviation),
+            ("load_recovery_time", self.load_recovery_time),
+            ("torque_ref_rms", Some(self.torque_ref_rms)),
+            ("torque_noise_rms", Some(self.torque_noise_rms)),
+        ]
+    }
+}
+
+fn first_index(t: &[f64], t0: f64) -> usize {
+    t.partition_point(|&x| x < t0 - 1e-12)
+}
+
+/// Computes every metric of `trace`. An empty or one-sample trace gives zeros and `None`s.
+pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
+    let len = trace.len();
+    let dt = trace.sample_time;
+    let y: &[f64] = match cfg.mode {
+        LoopMode::Position => &trace.position,
+        LoopMode::Speed => &trace.speed,
+    };
+    let r = &trace.reference;
+    let t = &trace.t;
+    let e: Vec<f64> = r.iter().zip(y).map(|(r, y)| r - y).collect();
+    let n = len.saturating_sub(1); // samples k < n cover [0, nT)
+    let (mut iae, mut ise, mut itae) = (0.0, 0.0, 0.0);
+    for k in 0..n {
+        let a = e[k].abs();
+        iae += a * dt;
+        ise += e[k] * e[k] * dt;
+        itae += t[k] * a * dt;
+    }
+    let max_abs_error = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let final_error = e.last().copied().unwrap_or(0.0);
+    let w0 = first_index(t, cfg.window_start).min(n);
+    let win = w0..len;
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let steady_state_error = mean(&e[win.clone()]);
+
+    // Step figures.
+    let (mut overshoot_percent, mut rise_time, mut settling_time) = (None, None, None);
+    if len >= 2 {
+        let rn = r[n];
+        let y0 = y[0];
+        let d = rn - y0;
+        let constant = r[win.clone()].iter().all(|&v| v == rn);
+        if constant && d != 0.0 {
+            let k0 = r.iter().position(|&v| v != y0).unwrap_or(0);
+            let peak = y[k0..]
+                .iter()
+                .fold(f64::NEG_INFINITY, |m, &v| m.max((v - rn) / d));
+            overshoot_percent = Some(100.0 * peak.max(0.0));
+            let frac = |k: usize| (y[k] - y0) / d;
+            let k10 = (k0..len).find(|&k| frac(k) >= 0.1);
+            let k90 = (k0..len).find(|&k| frac(k) >= 0.9);
+            if let (Some(a), Some(b)) = (k10, k90) {
+                rise_time = Some(t[b] - t[a]);
+            }
+            let band = SETTLING_BAND * d.abs();
+            let last_out = (k0..len).rev().find(|&k| (y[k] - rn).abs() > band);
+            settling_time = match last_out {
+                None => Some(0.0),
+                Some(k) if k + 1 < len => Some(t[k + 1] - t[k0]),
+                Some(_) => None,
+            };
+        }
+    }
+
+    // Stick classification.
+    let exact = trace.mode.iter().any(|m| *m == FrictionMode::Stuck);
+    let stuck: Vec<bool> = (0..len)
+        .map(|k| {
+            if exact {
+                trace.mode[k] == FrictionMode::Stuck
+            } else if matches!(trace.mode.get(k), Some(FrictionMode::Dynamic)) {
+                trace.speed[k].abs() < cfg.stick_speed
+            } else {
+                false
+            }
+        })
+        .collect();
+    let first_motion = stuck.iter().position(|s| !s).unwrap_or(len);
+    let entries = |range: std::ops::Range<usize>| {
+        range
+            .filter(|&k| k >= 1 && k > first_motion && stuck[k] && !stuck[k - 1])
+            .count()
+    };
+    let stick_phases = entries(0..len);
+    let stuck_time = (first_motion..n).filter(|&k| stuck[k]).count() as f64 * dt;
+
+    // Limit cycle in the window.
+    let mut limit_cycle = None;
+    if win.len() >= 3 {
+        let yw = &y[win.clone()];
+        let m = mean(yw);
+        let ups: Vec<usize> = (1..yw.len())
+            .filter(|&i| yw[i - 1] < m && yw[i] >= m)
+            .collect();
+        if entries(win.clone()) >= 2 && ups.len() >= 3 {
+            let (lo, hi) = yw
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let period = (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64;
+            limit_cycle = Some(LimitCycle {
+                amplitude: 0.5 * (hi - lo),
+                period,
+            });
+        }
+    }
+
+    // Speed ripple.
+    let (mut speed_ripple_rms, mut speed_ripple_pp) = (None, None);
+    if cfg.mode == LoopMode::Speed && !win.is_empty() {
+        let rw = &r[win.clone()];
+        if rw.iter().all(|&v| v == rw[0]) {
+            let ww = &trace.speed[win.clone()];
+            let m = mean(ww);
+            let var = ww.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / ww.len() as f64;
+            speed_ripple_rms = Some(var.sqrt());
+            let (lo, hi) = ww
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            speed_ripple_pp = Some(hi - lo);
+        }
+    }
+
+    // Reversals of the speed reference.
+    let vref: Vec<f64> = match cfg.mode {
+        LoopMode::Speed => r.clone(),
+        LoopMode::Position => (0..len)
+            .map(|k| {
+                if k + 1 < len {
+                    cfg.tb * (r[k + 1] - r[k]) / dt
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    };
+    let mut rev: Vec<usize> = Vec::new();
+    let mut last_sign = 0.0;
+    for (k, &v) in vref.iter().enumerate() {
+        if v != 0.0 {
+            let s = v.signum();
+            if last_sign != 0.0 && s != last_sign {
+                rev.push(k);
+            }
+            last_sign = s;
+        }
+    }
+    let (mut flat_spot_duration, mut reversal_peak_error) = (None, None);
+    if !rev.is_empty() {
+        let (mut fmax, mut emax) = (0.0f64, 0.0f64);
+        for (i, &k) in rev.iter().enumerate() {
+            let lo = if i == 0 { k / 2 } else { (rev[i - 1] + k) / 2 };
+            let hi = if i + 1 < rev.len() {
+                (k + rev[i + 1]) / 2
+            } else {
+                k + (len - k) / 2
+            };
+            let mut run = 0usize;
+            let mut best = 0usize;
+            for &s in &stuck[lo..hi.min(len)] {
+                run = if s { run + 1 } else { 0 };
+                best = best.max(run);
+            }
+            fmax = fmax.max(best as f64 * dt);
+            emax = e[lo..hi.min(len)].iter().fold(emax, |m, v| m.max(v.abs()));
+        }
+        flat_spot_duration = Some(fmax);
+        reversal_peak_error = Some(emax);
+    }
+
+    // Load step.
+    let (mut load_peak_deviation, mut load_recovery_time) = (None, None);
+    if let Some(tl) = cfg.load_step {
+        let kl = first_index(t, tl);
+        if kl < len {
+            let e0 = e[kl];
+            let peak = e[kl..].iter().fold(0.0f64, |m, v| m.max((v - e0).abs()));
+            load_peak_deviation = Some(peak);
+            let band = RECOVERY_BAND * peak;
+            let last_out = (kl..len).rev().find(|&k| (e[k] - e0).abs() > band);
+            load_recovery_time = match last_out {
+                None => Some(0.0),
+                Some(k) if k + 1 < len => Some(t[k + 1] - tl),
+                Some(_) => None,
+            };
+        }
+    }
+
+    let u = &trace.torque_ref;
+    let torque_ref_rms = if n > 0 {
+        (u[..n].iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt()
+    } else {
+        0.0
+    };
+    let uw = &u[win.clone()];
+    let um = mean(uw);
+    let torque_noise_rms = if uw.is_empty() {
+        0.0
+    } else {
+        (uw.iter().map(|v| (v - um) * (v - um)).sum::<f64>() / uw.len() as f64).sqrt()
+    };
+
+    Metrics {
+        iae,
+        ise,
+        itae,
+        max_abs_error,
+        final_error,
+        steady_state_error,
+        overshoot_percent,
+        rise_time,
+        settling_time,
+        stick_phases,
+        stuck_time,
+        limit_cycle,
+        speed_ripple_rms,
+        speed_ripple_pp,
+        reversals: rev.len(),
+        flat_spot_duration,
+        reversal_peak_error,
+        load_peak_deviation,
+        load_recovery_time,
+        torque_ref_rms,
+        torque_noise_rms,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A trace with the given reference and output (position mode: `y` is the position), all
+    /// other columns zero, modes from `stuck`.
+    fn trace(dt: f64, r: &[f64], y: &[f64], stuck: &[bool]) -> Trace {
+        let n = r.len();
+        Trace {
+            sample_time: dt,
+            t: (0..n).map(|k| k as f64 * dt).collect(),
+            reference: r.to_vec(),
+            position: y.to_vec(),
+            position_measured: y.to_vec(),
+            speed: y.to_vec(),
+            speed_measured: y.to_vec(),
+            torque_ref: vec![0.0; n],
+            torque: vec![0.0; n],
+            friction: vec![0.0; n],
+            load: vec![0.0; n],
+            cogging: vec![0.0; n],
+            mode: stuck
+                .iter()
+                .map(|&s| {
+                    if s {
+                        FrictionMode::Stuck
+                    } else {
+                        FrictionMode::Forward
+                    }
+                })
+                .collect(),
+            ..Trace::default()
+        }
+    }
+
+    fn cfg(mode: LoopMode, window_start: f64) -> MetricsConfig {
+        MetricsConfig {
+            mode,
+            window_start,
+            load_step: None,
+            stick_speed: DEFAULT_STICK_SPEED,
+            tb: 1.0,
+        }
+    }
+
+    #[test]
+    fn integrals_of_a_first_order_step_match_hand_sums() {
+        // e_k = q^k for a unit step with y_k = 1 - q^k: IAE = T/(1-q) (geometric series over
+        // k < n, truncated), ISE = T/(1-q^2), ITAE = T^2 q/(1-q)^2, each minus the tail beyond n.
+        let dt = 0.01;
+        let q: f64 = 0.9;
+        let n = 400;
+        let r = vec![1.0; n + 1];
+        let y: Vec<f64> = (0..=n).map(|k| 1.0 - q.powi(k as i32)).collect();
+        let tr = trace(dt, &r, &y, &vec![false; n + 1]);
+        let m = compute(&tr, &cfg(LoopMode::Position, 2.0));
+        let qn = q.powi(n as i32);
+        let iae = dt * (1.0 - qn) / (1.0 - q);
+        let ise = dt * (1.0 - qn * qn) / (1.0 - q * q);
+        // sum_{k<n} k q^k = q (1 - (n) q^(n-1) + (n-1) q^n) / (1-q)^2
+        let nf = n as f64;
+        let s1 = q * (1.0 - nf * q.powi(n as i32 - 1) + (nf - 1.0) * qn) / (1.0 - q).powi(2);
+        let itae = dt * dt * s1;
+        assert!((m.iae - iae).abs() < 1e-12, "{} {}", m.iae, iae);
+        assert!((m.ise - ise).abs() < 1e-12);
+        assert!((m.itae - itae).abs() < 1e-12);
+        // monotone: no overshoot; rise 10 %..90 %: first k with q^k <= 0.9 is 1, <= 0.1 is 22
+        assert_eq!(m.overshoot_percent, Some(0.0));
+        let k90 = (0.1f64.ln() / q.ln()).ceil();
+        assert!((m.rise_time.unwrap() - (k90 - 1.0) * dt).abs() < 1e-12);
+        // 2 %: last k with q^k > 0.02 is floor(ln 0.02 / ln q) = 37, settles at k = 38
+        let ks = (0.02f64.ln() / q.ln()).floor() + 1.0;
+        assert!((m.settling_time.unwrap() - ks * dt).abs() < 1e-12);
+        assert_eq!(m.max_abs_error, 1.0);
+        assert_eq!(m.stick_phases, 0);
+        assert!(m.limit_cycle.is_none());
+    }
+
+    #[test]
+    fn overshoot_and_unsettled_step() {
+        let r = [0.0, 2.0, 2.0, 2.0, 2.0, 2.0];
+        let y = [0.0, 0.0, 1.0, 2.5, 2.2, 2.0];
+        let tr = trace(0.1, &r, &y, &[false; 6]);
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.2));
+        assert!((m.overshoot_percent.unwrap() - 25.0).abs() < 1e-12);
+        // 10 % (0.2) reached at k=2, 90 % (1.8) at k=3
+        assert!((m.rise_time.unwrap() - 0.1).abs() < 1e-12);
+        // band 0.04: last outside is k=4 (2.2), settles at k=5: t5 - t0(k=1) = 0.4
+        assert!((m.settling_time.unwrap() - 0.4).abs() < 1e-12);
+        let y2 = [0.0, 0.0, 1.0, 2.5, 2.2, 2.1];
+        let m2 = compute(
+            &trace(0.1, &r, &y2, &[false; 6]),
+            &cfg(LoopMode::Position, 0.2),
+        );
+        assert_eq!(m2.settling_time, None);
+        assert!((m2.final_error + 0.1).abs() < 1e-12);
+        // steady-state error: mean over t >= 0.2 (k = 2..5) of e = (1, -0.5, -0.2, -0.1)
+        assert!((m2.steady_state_error - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stick_phases_and_limit_cycle_of_a_square_stick_slip_wave() {
+        // Speed mode: constant reference 1; speed alternates 5 samples stuck (0) and 5 sliding
+        // (2), starting stuck at rest. Period 10 samples, amplitude 1.
+        let dt = 0.001;
+        let n = 200;
+        let y: Vec<f64> = (0..=n)
+            .map(|k| if (k / 5) % 2 == 0 { 0.0 } else { 2.0 })
+            .collect();
+        let stuck: Vec<bool> = y.iter().map(|&v| v == 0.0).collect();
+        let tr = trace(dt, &vec![1.0; n + 1], &y, &stuck);
+        let m = compute(&tr, &cfg(LoopMode::Speed, 0.1));
+        // entries into stick at k = 10, 20, ..., 200: 20 (the rest at k = 0..4 not counted)
+        assert_eq!(m.stick_phases, 20);
+        // stuck samples k in [5, 200): 19 blocks of 5 (k=10..14, ..., 190..194)
+        assert!((m.stuck_time - 95.0 * dt).abs() < 1e-12);
+        let lc = m.limit_cycle.unwrap();
+        assert!((lc.amplitude - 1.0).abs() < 1e-12);
+        assert!((lc.period - 10.0 * dt).abs() < 1e-12);
+        // ripple over k >= 100 (101 samples: 51 at 0? count exactly)
+        let w = &y[100..];
+        let mu = w.iter().sum::<f64>() / w.len() as f64;
+        let rms = (w.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / w.len() as f64).sqrt();
+        assert!((m.speed_ripple_rms.unwrap() - rms).abs() < 1e-12);
+        assert!((rms - 1.0).abs() < 0.01); // a square wave of amplitude 1 has RMS ~1
+        assert_eq!(m.speed_ripple_pp, Some(2.0));
+        assert_eq!(m.reversals, 0);
+        assert_eq!(m.flat_spot_duration, None);
+    }
+
+    #[test]
+    fn flat_spot_at_a_reversal() {
+        // Speed mode: reference 1 for k < 50, -1 from 50; speed follows but sticks for k = 50..=61.
+        let n = 100;
+        let r: Vec<f64> = (0..=n).map(|k| if k < 50 { 1.0 } else { -1.0 }).collect();
+        let y: Vec<f64> = (0..=n)
+            .map(|k| {
+                if k < 50 {
+                    1.0
+                } else if k <= 61 {
+                    0.0
+                } else {
+                    -1.0
+                }
+            })
+            .collect();
+        let stuck: Vec<bool> = (0..=n).map(|k| (50..=61).contains(&k)).collect();
+        let mut tr = trace(0.01, &r, &y, &stuck);
+        tr.mode[0] = FrictionMode::Forward;
+        let m = compute(&tr, &cfg(LoopMode::Speed, 0.5));
+        assert_eq!(m.reversals, 1);
+        assert!((m.flat_spot_duration.unwrap() - 0.12).abs() < 1e-12);
+        assert_eq!(m.reversal_peak_error, Some(1.0));
+        assert_eq!(m.stick_phases, 1);
+    }
+
+    #[test]
+    fn load_step_deviation_and_recovery() {
+        // Position error after a load step at t = 0.05: deviation 0, then -1, decaying by halves.
+        let dt = 0.01;
+        let n = 20;
+        let y: Vec<f64> = (0..=n)
+            .map(|k| {
+                if k <= 5 {
+                    0.0
+                } else {
+                    0.5f64.powi(k as i32 - 6)
+                }
+            })
+            .collect();
+        let tr = trace(dt, &vec![0.0; n + 1], &y, &vec![false; n + 1]);
+        let mut c = cfg(LoopMode::Position, 0.1);
+        c.load_step = Some(0.05);
+        let m = compute(&tr, &c);
+        assert_eq!(m.load_peak_deviation, Some(1.0));
+        // |e| > 0.1 for k = 6..=9 (1, .5, .25, .125); k = 10 gives 0.0625: recovered at t10 - 0.05
+        assert!((m.load_recovery_time.unwrap() - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn torque_rms() {
+        let mut tr = trace(0.1, &[0.0; 5], &[0.0; 5], &[false; 5]);
+        tr.torque_ref = vec![3.0, 4.0, 3.0, 4.0, 100.0];
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.2));
+        // k < 4: sqrt((9+16+9+16)/4) = 5/sqrt 2
+        assert!((m.torque_ref_rms - 12.5f64.sqrt()).abs() < 1e-12);
+        // window k = 2..4: values 3, 4, 100: mean 107/3
+        let u = [3.0, 4.0, 100.0];
+        let mu = 107.0 / 3.0;
+        let s = (u.iter().map(|v: &f64| (v - mu).powi(2)).sum::<f64>() / 3.0).sqrt();
+        assert!((m.torque_noise_rms - s).abs() < 1e-12);
+    }
+}
