@@ -123,7 +123,8 @@ impl<F: Real> Observer<F> {
             .fold(F::ZERO, |acc, &c| acc + c * c)
     }
 
-    /// One step; see the type documentation.
+    /// One step; see the type documentation. `xhat` and `primed` are the observer's part of
+    /// [`EstimatorState`]. An `n` outside `1..=4` (rejected by `validate`) yields NaN, not a guess.
     #[inline]
     pub fn update(
         &self,
@@ -132,11 +133,29 @@ impl<F: Real> Observer<F> {
         position: F,
         torque_ref_prev: F,
     ) -> F {
-        let n = self.n;
+        // Dispatch once on n so that every loop below has a constant trip count (fully unrolled).
+        match self.n {
+            1 => self.step::<1>(xhat, primed, position, torque_ref_prev),
+            2 => self.step::<2>(xhat, primed, position, torque_ref_prev),
+            3 => self.step::<3>(xhat, primed, position, torque_ref_prev),
+            4 => self.step::<4>(xhat, primed, position, torque_ref_prev),
+            _ => F::from_f64(f64::NAN),
+        }
+    }
+
+    #[inline(always)]
+    fn step<const N: usize>(
+        &self,
+        xhat: &mut [F; 4],
+        primed: &mut bool,
+        position: F,
+        torque_ref_prev: F,
+    ) -> F {
         if !*primed {
+            let cc = self.c.iter().take(N).fold(F::ZERO, |acc, &c| acc + c * c);
             // Divisor validated > 0 and finite at construction.
-            let scale = position / self.c_norm2();
-            for (x, &c) in xhat.iter_mut().zip(self.c.iter()).take(n) {
+            let scale = position / cc;
+            for (x, &c) in xhat.iter_mut().zip(self.c.iter()).take(N) {
                 *x = scale * c;
             }
             *primed = true;
@@ -146,16 +165,16 @@ impl<F: Real> Observer<F> {
             .iter_mut()
             .zip(self.phi.iter())
             .zip(self.gamma.iter())
-            .take(n)
+            .take(N)
         {
             let mut acc = g * torque_ref_prev;
-            for (&a, &x) in row.iter().zip(xhat.iter()).take(n) {
+            for (&a, &x) in row.iter().zip(xhat.iter()).take(N) {
                 acc = acc + a * x;
             }
             *p = acc;
         }
         let mut predicted = F::ZERO;
-        for (&c, &x) in self.c.iter().zip(xp.iter()).take(n) {
+        for (&c, &x) in self.c.iter().zip(xp.iter()).take(N) {
             predicted = predicted + c * x;
         }
         let innovation = position - predicted;
@@ -165,7 +184,7 @@ impl<F: Real> Observer<F> {
             .zip(xp.iter())
             .zip(self.l.iter())
             .zip(self.out.iter())
-            .take(n)
+            .take(N)
         {
             *x = p + l * innovation;
             estimate = estimate + o * *x;

@@ -648,3 +648,30 @@ fn error_messages() {
     );
     assert_eq!(Error::OutOfRange(Param::BiquadB).param(), Param::BiquadB);
 }
+
+/// An observer whose `n` was corrupted after validation gives NaN, not a silently truncated sum.
+#[test]
+fn observer_bad_n_is_nan() {
+    let o = Observer {
+        n: 5,
+        phi: [[0.5f64; 4]; 4],
+        gamma: [1.0; 4],
+        c: [1.0; 4],
+        l: [0.1; 4],
+        out: [1.0; 4],
+        out_u: 1.0,
+    };
+    let mut x = [0.0; 4];
+    let mut primed = false;
+    assert!(o.update(&mut x, &mut primed, 1.0, 1.0).is_nan());
+    assert!(
+        Observer { n: 0, ..o }
+            .update(&mut x, &mut primed, 1.0, 1.0)
+            .is_nan()
+    );
+    assert!(
+        Observer { n: 4, ..o }
+            .update(&mut x, &mut primed, 1.0, 1.0)
+            .is_finite()
+    );
+}
