@@ -13,7 +13,7 @@ use crate::plant::Drive;
 /// `pole = exp(-T/TF1)` (ZOH pole of `TM s/(1 + TF1 s)`); `gain = TM (1 - pole) / T`, not the literal
 /// ZOH gain `TM/TF1`: for a constant-acceleration ramp (`wm` rising by `c` per sample) the steady
 /// output is `gain c / (1 - pole) = TM c / T`, the exact acceleration torque, whereas `TM/TF1` would
-/// overestimate it by the factor `(T/TF1) / (1 - exp(-T/TF1))` (4.1 % at `TF1 = 12 T`).
+/// overestimate it by the factor `(T/TF1) / (1 - exp(-T/TF1))` (13 % at `TF1 = 4 T`, 4.2 % at `TF1 = 12 T`).
 pub fn filtered_difference(tm: f64, t: f64, tf1: f64) -> Result<(f64, f64), DesignError> {
     let tm = positive("tm", tm)?;
     let t = positive("sample_time", t)?;

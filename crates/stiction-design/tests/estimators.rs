@@ -281,3 +281,98 @@ fn f32_cascade_is_built_and_close() {
         );
     }
 }
+
+/// `ClosedLoop::state_vector` maps a running simulation's state so that `A x + B u` predicts the
+/// next mapped state, in both modes and with position-like controller states.
+#[test]
+fn state_vector_maps_a_running_simulation() {
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        for kind in [EstimatorKind::DoubleDerivative, EstimatorKind::Observer] {
+            let mut r = request(mode, Structure::AccelerationFeedback(kind));
+            r.km = Some(0.3);
+            match kind {
+                EstimatorKind::DoubleDerivative => r.tf2 = Some(2e-3),
+                _ => r.teo = Some(2e-3),
+            }
+            let d = design(&r).unwrap();
+            let lp = d.closed_loop().unwrap();
+            let p = d.request.drive.zoh();
+            let mut x = nalgebra::Vector3::<f64>::new(0.0, 0.0, 0.25); // starts off the origin
+            let mut st = CascadeState::default();
+            for k in 0..300 {
+                let (rf, m2) = (
+                    if k > 3 { 0.05 } else { 0.0 },
+                    if k > 100 { 0.2 } else { 0.0 },
+                );
+                let before = lp.state_vector(&d.cascade, [x[0], x[1], x[2]], &st);
+                let o = d.cascade.update(
+                    &mut st,
+                    CascadeInput {
+                        reference: rf,
+                        position: x[2],
+                        measured_accel_torque: x[0] - m2,
+                    },
+                );
+                x = p.phi * x + p.gamma_torque * o.output + p.gamma_load * m2;
+                if k == 0 {
+                    continue; // the first step primes the controller
+                }
+                let u = nalgebra::DVector::from_row_slice(&[rf, m2, 0.0]);
+                let predicted = &lp.a * &before + &lp.b * &u;
+                let after = lp.state_vector(&d.cascade, [x[0], x[1], x[2]], &st);
+                let scale = after.amax().max(1.0);
+                assert!(
+                    (predicted - &after).amax() <= 1e-9 * scale,
+                    "{mode:?} {kind:?} k={k}"
+                );
+            }
+        }
+    }
+}
+
+/// The premise of the speed-mode reduction: a common shift of all positions leaves the speed loop's
+/// torque reference unchanged.
+#[test]
+fn speed_mode_is_shift_invariant() {
+    for s in Structure::ALL {
+        let mut r = request(LoopMode::Speed, s);
+        match s {
+            Structure::AccelerationFeedback(k) => {
+                r.km = Some(0.3);
+                match k {
+                    EstimatorKind::FilteredDifference => r.tf1 = Some(2e-3),
+                    EstimatorKind::DoubleDerivative => r.tf2 = Some(2e-3),
+                    EstimatorKind::Observer => r.teo = Some(2e-3),
+                    _ => {}
+                }
+            }
+            Structure::DisturbanceObserver => r.tf = Some(8e-3),
+            Structure::Standard => {}
+        }
+        let d = design(&r).unwrap();
+        let base = run(
+            &d,
+            300,
+            |_| 0.1,
+            |k| if k > 100 { 0.2 } else { 0.0 },
+            |_| 0.0,
+        );
+        let shifted = run(
+            &d,
+            300,
+            |_| 0.1,
+            |k| if k > 100 { 0.2 } else { 0.0 },
+            |_| 0.125,
+        );
+        for (b, sft) in base.iter().zip(&shifted) {
+            // Differencing a shifted position loses a few ulps of 0.125 times TB/T-scale gains.
+            assert!(
+                (b[0] - sft[0]).abs() <= 1e-8 * b[0].abs().max(1.0),
+                "{}: {} vs {}",
+                s.name(),
+                b[0],
+                sft[0]
+            );
+        }
+    }
+}
