@@ -756,21 +756,20 @@ fn export_round_trip_f32() {
 }
 
 /// With `torque_limit: None` the step is linear in (state, inputs): homogeneity is checked
-/// bit-exactly (scaling by 2 is exact in binary floating point), superposition to 1e-12 of the
-/// largest magnitude involved (a few roundings of sums).
-#[test]
-fn cascade_step_is_linear_without_limit() {
+/// bit-exactly (scaling by 2 is exact in binary floating point), superposition to `tol` of the
+/// largest magnitude involved (a few roundings of sums: 1e-12 in f64, 1e-5 in f32).
+fn cascade_step_is_linear<F: Real>(tol: f64) {
     let mut rng = Rng(7);
-    for (name, cas) in all_structures::<f64>(None) {
+    for (name, cas) in all_structures::<F>(None) {
         let n = cas.state_len();
         for _ in 0..20 {
-            let x1: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-            let x2: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-            let u1 = [rng.next(), rng.next(), rng.next()];
-            let u2 = [rng.next(), rng.next(), rng.next()];
+            let x1: Vec<F> = (0..n).map(|_| c(rng.next())).collect();
+            let x2: Vec<F> = (0..n).map(|_| c(rng.next())).collect();
+            let u1: [F; 3] = [c(rng.next()), c(rng.next()), c(rng.next())];
+            let u2: [F; 3] = [c(rng.next()), c(rng.next()), c(rng.next())];
             let (y1, n1) = probe(&cas, &x1, u1);
             let (y2, n2) = probe(&cas, &x2, u2);
-            let x12: Vec<f64> = x1.iter().zip(&x2).map(|(a, b)| a + b).collect();
+            let x12: Vec<F> = x1.iter().zip(&x2).map(|(&a, &b)| a + b).collect();
             let u12 = [u1[0] + u2[0], u1[1] + u2[1], u1[2] + u2[2]];
             let (y12, n12) = probe(&cas, &x12, u12);
             let scale = [y1, y2, y12]
@@ -778,38 +777,115 @@ fn cascade_step_is_linear_without_limit() {
                 .chain(&n1)
                 .chain(&n2)
                 .chain(&n12)
-                .fold(1.0f64, |a, x| a.max(x.abs()));
-            assert!(
-                (y12 - (y1 + y2)).abs() <= 1e-12 * scale,
-                "{name}: {y12} vs {}",
-                y1 + y2
-            );
+                .fold(1.0f64, |a, x| a.max(x.to_f64().abs()));
+            let d = (y12 - (y1 + y2)).to_f64().abs();
+            assert!(d <= tol * scale, "{name}: {y12:?} vs {:?}", y1 + y2);
             for i in 0..n {
-                assert!(
-                    (n12[i] - (n1[i] + n2[i])).abs() <= 1e-12 * scale,
-                    "{name} state {i}"
-                );
+                let d = (n12[i] - (n1[i] + n2[i])).to_f64().abs();
+                assert!(d <= tol * scale, "{name} state {i}");
             }
-            let x2x: Vec<f64> = x1.iter().map(|a| 2.0 * a).collect();
-            let (y2x, n2x) = probe(&cas, &x2x, u1.map(|a| 2.0 * a));
-            assert_eq!(y2x, 2.0 * y1, "{name}");
+            let two = c::<F>(2.0);
+            let x2x: Vec<F> = x1.iter().map(|&a| two * a).collect();
+            let (y2x, n2x) = probe(&cas, &x2x, u1.map(|a| two * a));
+            assert_eq!(y2x, two * y1, "{name}");
             assert_eq!(
                 n2x,
-                n1.iter().map(|a| 2.0 * a).collect::<Vec<_>>(),
+                n1.iter().map(|&a| two * a).collect::<Vec<_>>(),
                 "{name}"
             );
         }
     }
     // The check can fail: with a limit that cuts, homogeneity breaks.
-    let (_, cas) = &all_structures::<f64>(Some(0.5))[0];
-    let x = vec![1.0, 0.4];
-    let (y, _) = probe(cas, &x, [0.0, 0.0, 0.0]);
+    let (_, cas) = &all_structures::<F>(Some(0.5))[0];
+    let x = vec![c::<F>(1.0), c(0.4)];
+    let (y, _) = probe(cas, &x, [F::ZERO; 3]);
     let (y2, _) = probe(
         cas,
-        &x.iter().map(|a| 2.0 * a).collect::<Vec<_>>(),
-        [0.0; 3],
+        &x.iter().map(|&a| c::<F>(2.0) * a).collect::<Vec<_>>(),
+        [F::ZERO; 3],
     );
-    assert_ne!(y2, 2.0 * y);
+    assert_ne!(y2, c::<F>(2.0) * y);
+}
+
+#[test]
+fn cascade_step_is_linear_without_limit() {
+    cascade_step_is_linear::<f64>(1e-12);
+    cascade_step_is_linear::<f32>(1e-5);
+}
+
+/// The cascade is exactly the composition of its parts in the documented order (bit for bit),
+/// for every structure, with a limit that cuts at times, over a random run.
+fn cascade_equals_composition<F: Real>() {
+    let mut rng = Rng(3);
+    for limit in [None, Some(0.5)] {
+        for (name, cas) in all_structures::<F>(limit) {
+            let mut s = CascadeState::default();
+            let (mut ds, mut es, mut ps, mut bs) = (
+                DifferentiatorState::default(),
+                EstimatorState::default(),
+                PiState::default(),
+                DobState::default(),
+            );
+            let mut u_prev = F::ZERO;
+            for _ in 0..300 {
+                let inp = CascadeInput {
+                    reference: c(rng.next()),
+                    position: c(0.01 * rng.next()),
+                    measured_accel_torque: c(rng.next()),
+                };
+                let o = cas.update(&mut s, inp);
+                let wm = cas.differentiator.update(&mut ds, inp.position);
+                let wr = match &cas.mode {
+                    Mode::Speed => inp.reference,
+                    Mode::Position(p) => p.update(inp.reference, inp.position),
+                };
+                let mae = cas.estimator.map(|e| {
+                    e.update(
+                        &mut es,
+                        EstimatorInput {
+                            position: inp.position,
+                            speed: wm,
+                            torque_ref_prev: u_prev,
+                            measured_accel_torque: inp.measured_accel_torque,
+                        },
+                    )
+                });
+                let m2e = cas.dob.map(|d| d.estimate(&bs, wm));
+                let pi = cas.pi.update(
+                    &mut ps,
+                    PiInput {
+                        speed_ref: wr,
+                        speed_meas: wm,
+                        accel_torque: mae.unwrap_or(F::ZERO),
+                        disturbance: m2e.unwrap_or(F::ZERO),
+                    },
+                );
+                if let Some(d) = &cas.dob {
+                    d.advance(&mut bs, wm, pi.output);
+                }
+                u_prev = pi.output;
+                let expected = CascadeOutput {
+                    speed_ref: wr,
+                    speed_meas: wm,
+                    accel_estimate: mae,
+                    disturbance_estimate: m2e,
+                    pi,
+                    output: pi.output,
+                };
+                assert_eq!(o, expected, "{name} {limit:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn cascade_equals_composition_f64() {
+    cascade_equals_composition::<f64>();
+}
+
+#[test]
+fn cascade_equals_composition_f32() {
+    cascade_equals_composition::<f32>();
 }
 
 /// In speed mode, shifting every position-like state and the measured position by the same
