@@ -327,6 +327,10 @@ pub struct LoopCheck {
     pub max_pole_magnitude: f64,
     /// Damping ratio of the dominant pole (largest `|z|`), from `s = ln(z)/T`.
     pub dominant_damping: f64,
+    /// The dominant complex pair: its upper pole (largest `|z|` with `Im z > 0`), if any.
+    pub dominant_pair: Option<Complex<f64>>,
+    /// Damping ratio of `dominant_pair`.
+    pub dominant_pair_damping: Option<f64>,
     /// Least damping ratio among the significant poles (`|z| >= SIGNIFICANT_POLE`).
     pub least_damping: f64,
     /// `|z|` of that least damped pole.
@@ -355,11 +359,15 @@ impl LoopCheck {
                 }
             }
         }
+        let dominant_pair = poles.iter().copied().find(|p| p.im > 0.0);
+        let dominant_pair_damping = dominant_pair.map(|p| discrete_damping(p, t));
         let accepted = max_pole_magnitude < 1.0 && least_damping >= min_damping;
         Ok(Self {
             poles,
             max_pole_magnitude,
             dominant_damping,
+            dominant_pair,
+            dominant_pair_damping,
             least_damping,
             least_damped_magnitude,
             min_damping,

@@ -595,3 +595,12 @@ pub fn evaluate(req: &DesignRequest) -> Result<Design, DesignError> {
         forced,
     })
 }
+
+/// The default design of every structure and estimator ([`Structure::ALL`]) for one drive and loop
+/// mode, in that order; a structure whose default is refused keeps its error.
+pub fn design_all(drive: &Drive, mode: LoopMode) -> Vec<(Structure, Result<Design, DesignError>)> {
+    Structure::ALL
+        .iter()
+        .map(|&s| (s, design(&DesignRequest::new(*drive, mode, s))))
+        .collect()
+}

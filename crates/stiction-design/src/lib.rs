@@ -13,7 +13,7 @@ pub mod plant;
 pub use analysis::{Analysis, ClosedLoop, LoopCheck, analyze, analyze_with};
 pub use design::{
     Coefficients, Design, DesignRequest, EstimatorKind, ExplicitGains, Filters, Structure, design,
-    evaluate,
+    design_all, evaluate,
 };
 pub use error::DesignError;
 pub use optimum::{

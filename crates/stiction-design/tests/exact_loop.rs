@@ -173,6 +173,25 @@ fn damping_optimum_reference_values() {
         "{:?}",
         s4.settling_time_2pc
     );
+    // Independent check of continuous_step: 2nd order 1/(1 + 2 zeta s/wn + s^2/wn^2), zeta = 0.3,
+    // wn = 2 (with te = 0.7 to exercise the time normalization):
+    // y = 1 - exp(-zeta wn t) (cos(wd t) + zeta/sqrt(1 - zeta^2) sin(wd t)), wd = wn sqrt(1 - zeta^2).
+    let (zeta, wn) = (0.3f64, 2.0f64);
+    let s2 = continuous_step(&[1.0, 2.0 * zeta / wn, 1.0 / (wn * wn)], 0.7, 0.01, 1000).unwrap();
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    for (t, y) in s2.time.iter().zip(&s2.output) {
+        let want = 1.0
+            - (-zeta * wn * t).exp()
+                * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin());
+        assert!((y - want).abs() < 1e-12, "{t}: {y} vs {want}");
+    }
+    // Overshoot exp(-pi zeta/sqrt(1 - zeta^2)) = 37.23 %, sampled at 0.01: within 0.01 %.
+    let want = 100.0 * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    assert!(
+        (s2.overshoot_percent - want).abs() < 0.01,
+        "{} vs {want}",
+        s2.overshoot_percent
+    );
     // Independent check of continuous_step: 1st order 1/(1 + s), y = 1 - exp(-t).
     let s1 = continuous_step(&[1.0, 1.0], 1.0, 0.01, 500).unwrap();
     for (t, y) in s1.time.iter().zip(&s1.output) {
