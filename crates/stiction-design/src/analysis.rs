@@ -44,7 +44,12 @@ pub enum StateKind {
     Position,
     /// Entry `i` of `CascadeState::export`; `relative` = position-like and stored minus `a(kT)`
     /// (speed mode).
-    Controller { index: usize, relative: bool },
+    Controller {
+        /// Index in the export order.
+        index: usize,
+        /// Held relative to `a(kT)` (speed mode, position-like entry).
+        relative: bool,
+    },
 }
 
 /// The exact discrete closed loop `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]` at the

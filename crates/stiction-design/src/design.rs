@@ -204,11 +204,24 @@ pub enum EstimatorCoefficients {
     /// Ideal (measured).
     Ideal,
     /// (8): `TM/T`.
-    Difference { tm_over_t: f64 },
+    Difference {
+        /// `TM/T`.
+        tm_over_t: f64,
+    },
     /// (9): pole and gain.
-    FilteredDifference { pole: f64, gain: f64 },
+    FilteredDifference {
+        /// `exp(-T/TF1)`.
+        pole: f64,
+        /// `TM (1 - pole)/T`.
+        gain: f64,
+    },
     /// (10): biquad on the position.
-    DoubleDerivative { b: [f64; 3], a: [f64; 2] },
+    DoubleDerivative {
+        /// Numerator `b0, b1, b2`.
+        b: [f64; 3],
+        /// Denominator `a1, a2` (`a0 = 1`).
+        a: [f64; 2],
+    },
     /// (13): the observer.
     Observer(discretize::ObserverDesign),
 }

@@ -1,5 +1,5 @@
 //! Discretizations of the estimators (8)-(10), (13) and of the disturbance observer (12), as plain
-//! numbers (converted into `stiction-control` coefficients by [`crate::design`]).
+//! numbers (converted into `stiction-control` coefficients by [`crate::design()`]).
 
 use nalgebra::{Complex, Matrix4, Matrix5, RowVector4, Vector4};
 
