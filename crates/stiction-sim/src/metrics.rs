@@ -202,7 +202,7 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
     }
 
     // Stick classification.
-    let exact = trace.mode.iter().any(|m| *m == FrictionMode::Stuck);
+    let exact = trace.mode.contains(&FrictionMode::Stuck);
     let stuck: Vec<bool> = (0..len)
         .map(|k| {
             if exact {
@@ -417,7 +417,7 @@ mod tests {
         // e_k = q^k for a unit step with y_k = 1 - q^k: IAE = T/(1-q) (geometric series over
         // k < n, truncated), ISE = T/(1-q^2), ITAE = T^2 q/(1-q)^2, each minus the tail beyond n.
         let dt = 0.01;
-        let q: f64 = 0.9;
+        let q: f64 = 0.85;
         let n = 400;
         let r = vec![1.0; n + 1];
         let y: Vec<f64> = (0..=n).map(|k| 1.0 - q.powi(k as i32)).collect();
@@ -433,11 +433,11 @@ mod tests {
         assert!((m.iae - iae).abs() < 1e-12, "{} {}", m.iae, iae);
         assert!((m.ise - ise).abs() < 1e-12);
         assert!((m.itae - itae).abs() < 1e-12);
-        // monotone: no overshoot; rise 10 %..90 %: first k with q^k <= 0.9 is 1, <= 0.1 is 22
+        // monotone: no overshoot; rise 10 %..90 %: first k with q^k <= 0.9 is 1, <= 0.1 is 15
         assert_eq!(m.overshoot_percent, Some(0.0));
         let k90 = (0.1f64.ln() / q.ln()).ceil();
         assert!((m.rise_time.unwrap() - (k90 - 1.0) * dt).abs() < 1e-12);
-        // 2 %: last k with q^k > 0.02 is floor(ln 0.02 / ln q) = 37, settles at k = 38
+        // 2 %: last k with q^k > 0.02 is floor(ln 0.02 / ln q) = 24, settles at k = 25
         let ks = (0.02f64.ln() / q.ln()).floor() + 1.0;
         assert!((m.settling_time.unwrap() - ks * dt).abs() < 1e-12);
         assert_eq!(m.max_abs_error, 1.0);
