@@ -7,7 +7,9 @@
 //!   (least lag, fastest estimate);
 //! - `Km` alone (B with the filter given, or without filter): the largest admissible one (stiffest);
 //! - both (B with neither given): the pair of largest low-frequency stiffness (`1/TI` in speed mode,
-//!   `Ka/TI` in position mode), ties to the smaller filter.
+//!   `Ka/TI` in position mode), ties to the smaller filter;
+//! - the observer's `Teo`: the smallest admissible one within [`OBSERVER_NOISE_RATIO`] of the ideal
+//!   estimator's noise gain (its poles do not move the loop's).
 
 use crate::analysis::LoopCheck;
 use crate::design::{DesignRequest, EstimatorKind, Filters, Structure, coefficients};
@@ -17,6 +19,11 @@ use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
 /// Damping demanded of a loop chosen by a default rule (stricter than the acceptance limit, so a
 /// default has a margin).
 pub const DEFAULT_TARGET_DAMPING: f64 = 0.4;
+/// The observer's `Teo` (when not given) is the smallest admissible `n T` whose H2 noise gain
+/// (position noise to `m1R`) is at most this ratio times that of the same loop with the ideal
+/// estimator: the loop's poles do not depend on `Teo` (separation principle), so `Teo` trades only
+/// noise against how fast a disturbance is estimated.
+pub const OBSERVER_NOISE_RATIO: f64 = 1.25;
 /// Largest filter multiple `n` (filter constant `n T`) searched for B's filters.
 pub const MAX_FILTER_MULTIPLE_B: usize = 20;
 /// Largest filter multiple `n` (`TF = n T`) searched for C's DOB.
@@ -83,6 +90,64 @@ fn admissible(
     Ok(check.accepted.then_some(tuning))
 }
 
+/// H2 noise gain (position noise to `m1R`) of a candidate's exact loop.
+fn noise_gain(
+    req: &DesignRequest,
+    structure: Structure,
+    tuning: &Tuning,
+    filters: &Filters,
+) -> Result<f64, DesignError> {
+    let c = coefficients(&req.drive, structure, tuning, filters, None)?;
+    let cascade = c.cascade::<f64>()?;
+    let lp = crate::analysis::ClosedLoop::new(&req.drive, req.mode, &cascade)?;
+    lp.h2_norm(
+        crate::analysis::INPUT_NOISE,
+        crate::analysis::OUTPUT_TORQUE_REF,
+    )
+}
+
+/// The observer's rule: for `n = 1, 2, ...`, `Km` as given (or the largest admissible at
+/// `Teo = n T`), accept the first `n` whose noise gain is within [`OBSERVER_NOISE_RATIO`] of the
+/// ideal estimator's at the same `Km`.
+fn observer_default(
+    req: &DesignRequest,
+    optimum: &DampingOptimum,
+    fixed: Option<FreeParameter>,
+    damping: f64,
+    km_grid: &[f64],
+) -> Result<(Filters, FreeParameter), DesignError> {
+    let t = req.drive.sample_time;
+    let ideal = Structure::AccelerationFeedback(EstimatorKind::Ideal);
+    for n in 1..=MAX_FILTER_MULTIPLE_B {
+        let f = with_filter(req.structure, Some(n as f64 * t));
+        let candidate = match fixed {
+            Some(free) => admissible(req, optimum, &f, free, damping)?.map(|tu| (tu, free)),
+            None => {
+                let mut best = None;
+                for &km in km_grid {
+                    let free = FreeParameter::Km(km);
+                    if let Some(tu) = admissible(req, optimum, &f, free, damping)? {
+                        best = Some((tu, free));
+                    }
+                }
+                best
+            }
+        };
+        let Some((tuning, free)) = candidate else {
+            continue;
+        };
+        let own = noise_gain(req, req.structure, &tuning, &f)?;
+        let reference = noise_gain(req, ideal, &tuning, &Filters::default())?;
+        if own <= OBSERVER_NOISE_RATIO * reference {
+            return Ok((f, free));
+        }
+    }
+    Err(DesignError::NoAdmissibleDefault {
+        field: "teo",
+        structure: req.structure.name(),
+    })
+}
+
 fn low_frequency_stiffness(t: &Tuning) -> f64 {
     t.ka.unwrap_or(1.0) / t.ti
 }
@@ -132,6 +197,13 @@ pub(crate) fn resolve(
         MAX_FILTER_MULTIPLE_B
     };
     let km_grid = || (1..=((KM_MAX / KM_STEP).round() as usize)).map(|i| i as f64 * KM_STEP);
+    if s == Structure::AccelerationFeedback(EstimatorKind::Observer)
+        && filter.is_none()
+        && !explicit
+    {
+        let grid: Vec<f64> = km_grid().collect();
+        return observer_default(req, optimum, fixed_free, damping, &grid);
+    }
     match (has_filter(s), filter, fixed_free) {
         // Nothing to choose.
         (false, _, Some(free)) => Ok((Filters::default(), free)),

@@ -345,8 +345,9 @@ impl Design {
     }
 }
 
-/// Rule for `TS`: `T + Tei` plus the estimator's own filter lag (`TF1`, `TF2`, `Teo`); structures A,
-/// C and the estimators without a filter (ideal, (8)) add nothing. See the README for the reasoning.
+/// Rule for `TS`: `T + Tei`, plus `TF1` for (9) and `TF2` for (10) (the filter's lag acts in the
+/// acceleration feedback path). The observer's `Teo`, the DOB's `TF`, and the unfiltered estimators
+/// add nothing. Chosen on the exact loop (README, "TS per structure and estimator").
 pub fn sum_of_small_time_constants(drive: &Drive, structure: Structure, filters: &Filters) -> f64 {
     let base = drive.sample_time + drive.tei;
     base + match structure {
@@ -356,7 +357,6 @@ pub fn sum_of_small_time_constants(drive: &Drive, structure: Structure, filters:
         Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => {
             filters.tf2.unwrap_or(0.0)
         }
-        Structure::AccelerationFeedback(EstimatorKind::Observer) => filters.teo.unwrap_or(0.0),
         _ => 0.0,
     }
 }

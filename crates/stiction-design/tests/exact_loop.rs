@@ -21,14 +21,14 @@ const DEFAULT_MAX_Z: [(LoopMode, &str, f64); 14] = [
     (LoopMode::Speed, "B/difference", 0.66862),
     (LoopMode::Speed, "B/filtered-difference", 0.84519),
     (LoopMode::Speed, "B/double-derivative", 0.84961),
-    (LoopMode::Speed, "B/observer", 0.80276),
+    (LoopMode::Speed, "B/observer", 0.65600),
     (LoopMode::Speed, "C", 0.84991),
     (LoopMode::Position, "A", 0.86243),
     (LoopMode::Position, "B/ideal", 0.81399),
     (LoopMode::Position, "B/difference", 0.81383),
     (LoopMode::Position, "B/filtered-difference", 0.90506),
     (LoopMode::Position, "B/double-derivative", 0.90956),
-    (LoopMode::Position, "B/observer", 0.88711),
+    (LoopMode::Position, "B/observer", 0.81399),
     (LoopMode::Position, "C", 0.90919),
 ];
 
@@ -471,4 +471,54 @@ fn bad_requests_name_the_field() {
     r.te = Some(7e-3);
     let msg = design(&r).unwrap_err().to_string();
     assert!(msg.contains("`te`") && msg.contains("`km`"), "{msg}");
+}
+
+/// Separation principle: with the plant modelled exactly (friction off), the observer loop's poles
+/// are the ideal-estimator loop's poles plus the observer's designed error poles.
+#[test]
+fn observer_loop_poles_are_ideal_poles_plus_observer_poles() {
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        for teo in [2e-3, 5e-3] {
+            let mut r = request(
+                mode,
+                Structure::AccelerationFeedback(EstimatorKind::Observer),
+            );
+            r.km = Some(0.5);
+            r.teo = Some(teo);
+            let obs = design(&r).unwrap();
+            let mut r = request(mode, Structure::AccelerationFeedback(EstimatorKind::Ideal));
+            r.km = Some(0.5);
+            let ideal = design(&r).unwrap();
+            let o = stiction_design::discretize::observer(
+                &Drive::default(),
+                teo,
+                &DampingOptimum::SPEED,
+            )
+            .unwrap();
+            let mut want: Vec<Complex<f64>> = ideal.check.poles.clone();
+            want.extend(o.poles.iter().copied());
+            // The observer loop also carries m1R[k-1] (a state the ideal loop lacks): one more pole, at 0.
+            let got = &obs.check.poles;
+            assert_eq!(got.len(), want.len() + 1, "{mode:?}");
+            let mut unmatched: Vec<Complex<f64>> = got.clone();
+            for w in &want {
+                let (i, dist) = unmatched
+                    .iter()
+                    .enumerate()
+                    .map(|(i, g)| (i, (g - w).norm()))
+                    .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+                // Ackermann's gain carries ~1e-9 relative error; repeated-pole sensitivity is low here.
+                assert!(
+                    dist < 1e-7,
+                    "{mode:?} teo {teo}: {w} not found (closest {dist})"
+                );
+                unmatched.remove(i);
+            }
+            assert!(
+                unmatched[0].norm() < 1e-7,
+                "{mode:?}: extra pole {}",
+                unmatched[0]
+            );
+        }
+    }
 }
