@@ -139,6 +139,8 @@ pub struct Trace {
     pub channels: Vec<f64>,
     /// Accepted integration steps in the run (diagnostics).
     pub steps: u64,
+    /// Rejected integration steps in the run (diagnostics).
+    pub rejected_steps: u64,
 }
 
 impl Trace {
@@ -176,6 +178,7 @@ impl Trace {
             channel_names: names.to_vec(),
             channels: vec![0.0; n * names.len()],
             steps: 0,
+            rejected_steps: 0,
         }
     }
 }
@@ -262,6 +265,14 @@ impl<F: Friction> Engine<F> {
             let cog = self.plant.cogging_torque(state.a);
             let mf = hybrid.friction_torque(t, &state);
             let ma = state.m1 - mf - m2 - cog;
+            // Nothing non-finite reaches the controller or the trace (the state itself is checked
+            // after every interval; derived quantities such as wm may still overflow).
+            if !(am.is_finite() && wm.is_finite() && ma.is_finite() && mf.is_finite()) {
+                return Err(SimError::NonFinite {
+                    what: "measurement",
+                    time: t,
+                });
+            }
             let meas = Measurement {
                 k,
                 t,
@@ -308,6 +319,7 @@ impl<F: Friction> Engine<F> {
             }
         }
         trace.steps = hybrid.steps;
+        trace.rejected_steps = hybrid.rejected;
         Ok(trace)
     }
 }

@@ -36,6 +36,12 @@ pub trait Friction {
     fn lugre(&self) -> Option<&LuGre> {
         None
     }
+    /// `Some((mC, kv))` if every slip branch is affine, `mf = direction mC + kv w`; the integrator
+    /// then uses the closed-form slip solution (when there is no cogging and the load is piecewise
+    /// constant).
+    fn affine_slip(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// No friction: `mf = 0`, no stick mode.
@@ -52,6 +58,9 @@ impl Friction for NoFriction {
     #[inline]
     fn slip(&self, _w: f64, _direction: f64) -> f64 {
         0.0
+    }
+    fn affine_slip(&self) -> Option<(f64, f64)> {
+        Some((0.0, 0.0))
     }
 }
 
@@ -88,6 +97,9 @@ impl Friction for CoulombViscous {
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.coulomb + self.viscous * w
+    }
+    fn affine_slip(&self) -> Option<(f64, f64)> {
+        Some((self.coulomb, self.viscous))
     }
 }
 
@@ -149,6 +161,9 @@ impl Friction for Karnopp {
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.coulomb + self.viscous * w
     }
+    fn affine_slip(&self) -> Option<(f64, f64)> {
+        Some((self.coulomb, self.viscous))
+    }
 }
 
 /// Stribeck curve with exact stick.
@@ -200,17 +215,26 @@ impl Stribeck {
     /// `dg/dw` of [`Stribeck::level`].
     #[inline]
     pub fn level_derivative(&self, w: f64) -> f64 {
+        self.level_and_derivative(w).1
+    }
+
+    /// `(g(w), dg/dw)` with one exponential.
+    #[inline]
+    pub fn level_and_derivative(&self, w: f64) -> (f64, f64) {
         let x = w.abs() / self.stribeck_speed;
-        if x == 0.0 {
-            return 0.0;
-        }
         let (e, de) = if self.exponent == 2.0 {
             (x * x, 2.0 * x)
+        } else if x == 0.0 {
+            (0.0, 0.0)
         } else {
             let p = x.powf(self.exponent);
             (p, self.exponent * p / x)
         };
-        -(self.breakaway - self.coulomb) * (-e).exp() * de / self.stribeck_speed * w.signum()
+        let ex = (self.breakaway - self.coulomb) * (-e).exp();
+        (
+            self.coulomb + ex,
+            -ex * de / self.stribeck_speed * w.signum(),
+        )
     }
 
     fn validate_named(&self, names: [&'static str; 5]) -> Result<(), ParamError> {
@@ -375,6 +399,9 @@ impl Friction for FrictionModel {
             _ => None,
         }
     }
+    fn affine_slip(&self) -> Option<(f64, f64)> {
+        dispatch!(self, f => f.affine_slip())
+    }
 }
 
 impl From<NoFriction> for FrictionModel {
@@ -417,7 +444,8 @@ mod tests {
             for w in [-0.003, -0.0007, 0.0002, 0.001, 0.0025] {
                 let h = 1e-9;
                 let fd = (s.level(w + h) - s.level(w - h)) / (2.0 * h);
-                let an = s.level_derivative(w);
+                let (g, an) = s.level_and_derivative(w);
+                assert_eq!(g, s.level(w));
                 assert!((fd - an).abs() <= 1e-5 * an.abs().max(1.0), "d={d} w={w}");
             }
         }

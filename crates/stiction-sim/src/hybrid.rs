@@ -67,9 +67,9 @@ pub struct PlantState {
 /// Accuracy settings of the integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IntegratorConfig {
-    /// Relative tolerance of the local error per step, `> 0`. Default `1e-9`.
+    /// Relative tolerance of the local error per step, `> 0`. Default `1e-8`.
     pub rtol: f64,
-    /// Absolute tolerance (per-unit) of the local error per step, `> 0`. Default `1e-12`.
+    /// Absolute tolerance (per-unit) of the local error per step, `> 0`. Default `1e-11`.
     pub atol: f64,
     /// Fixed step size in s instead of error control (for convergence studies); each interval
     /// between stops is split into equal steps of at most this size. Default `None`.
@@ -83,8 +83,8 @@ pub struct IntegratorConfig {
 impl Default for IntegratorConfig {
     fn default() -> Self {
         Self {
-            rtol: 1e-9,
-            atol: 1e-12,
+            rtol: 1e-8,
+            atol: 1e-11,
             fixed_step: None,
             event_tolerance: 1e-12,
             max_events_per_sample: 1000,
@@ -120,6 +120,9 @@ pub struct Hybrid<'p, F: Friction> {
     cfg: IntegratorConfig,
     breakaway: Option<f64>,
     lugre: Option<LuGre>,
+    /// `(mC, kv)` when the slip dynamics is linear (affine friction branch, no cogging) and has a
+    /// closed-form solution.
+    linear: Option<(f64, f64)>,
     inv_tei: f64,
     inv_tm: f64,
     inv_tb: f64,
@@ -128,6 +131,8 @@ pub struct Hybrid<'p, F: Friction> {
     last_event: Option<(f64, FrictionMode)>,
     /// Number of accepted integration steps so far (diagnostics).
     pub steps: u64,
+    /// Number of rejected integration steps so far (diagnostics).
+    pub rejected: u64,
 }
 
 impl<'p, F: Friction> Hybrid<'p, F> {
@@ -146,6 +151,16 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             cfg,
             breakaway: friction.breakaway(),
             lugre: friction.lugre().copied(),
+            linear: match friction.affine_slip() {
+                // the closed form has two distinct rates 1/Tei and kv/TM
+                Some((mc, kv))
+                    if plant.cogging.is_none()
+                        && (kv / plant.tm - 1.0 / plant.tei).abs() > 1e-6 / plant.tei =>
+                {
+                    Some((mc, kv))
+                }
+                _ => None,
+            },
             inv_tei: 1.0 / plant.tei,
             inv_tm: 1.0 / plant.tm,
             inv_tb: 1.0 / plant.tb,
@@ -153,6 +168,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             events: 0,
             last_event: None,
             steps: 0,
+            rejected: 0,
         })
     }
 
@@ -224,7 +240,12 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 t = match s.mode {
                     FrictionMode::Stuck => self.stuck(s, u, t, stop)?,
                     FrictionMode::Forward | FrictionMode::Backward | FrictionMode::Free => {
-                        self.slip(s, u, t, stop)?
+                        match self.linear {
+                            Some((mc, kv)) if self.plant.load.is_piecewise_constant() => {
+                                self.slip_exact(s, u, t, stop, mc, kv)?
+                            }
+                            _ => self.slip(s, u, t, stop)?,
+                        }
                     }
                     FrictionMode::Dynamic => self.dynamic(s, u, t, stop)?,
                 };
@@ -296,14 +317,14 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             if ratio > 0.0 && ratio <= 1.0 {
                 let tau = -tei * ratio.ln();
                 if tau <= span {
-                    // Closed form up to rounding; make sure the excess is reached (|net| >= mS).
+                    // Closed form up to rounding; make sure the excess is reached (|net| > mS).
                     let mut tau = tau.max(0.0);
                     let mut k = 0;
-                    while excess(tau) < 0.0 && k < 64 && tau < span {
+                    while excess(tau) <= 0.0 && k < 64 && tau < span {
                         tau = (tau + self.cfg.event_tolerance * 0.01).min(span);
                         k += 1;
                     }
-                    if excess(tau) >= 0.0 { Some(tau) } else { None }
+                    if excess(tau) > 0.0 { Some(tau) } else { None }
                 } else {
                     None
                 }
@@ -349,15 +370,15 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             let mut lo = 0.0;
             let mut found = None;
             for &cand in &cands[..n] {
-                if excess(cand) >= 0.0 {
-                    // bisection keeps excess(lo) < 0 <= excess(hi)
+                if excess(cand) > 0.0 {
+                    // bisection keeps excess(lo) <= 0 < excess(hi)
                     let mut hi = cand;
                     while hi - lo > self.cfg.event_tolerance {
                         let mid = 0.5 * (lo + hi);
                         if mid <= lo || mid >= hi {
                             break;
                         }
-                        if excess(mid) >= 0.0 {
+                        if excess(mid) > 0.0 {
                             hi = mid;
                         } else {
                             lo = mid;
@@ -454,6 +475,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 let fac = (0.9 * err.powf(-0.2)).clamp(0.2, 5.0);
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);
+                    self.rejected += 1;
                     continue;
                 }
                 // Keep the step memory when this step was shortened by a stop.
@@ -461,21 +483,9 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             }
             self.steps += 1;
             if events && out.y[1] * dir <= 0.0 {
-                let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h, &out.y, &out.f);
+                let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h, &out.y);
                 let te = if tau >= h { t + h } else { t + tau };
-                s.m1 = ye[0];
-                s.w = 0.0;
-                s.a = ye[2];
-                let net = self.net(te, s.m1, s.a);
-                let ms = self.breakaway.unwrap_or(0.0);
-                s.mode = if net.abs() <= ms {
-                    FrictionMode::Stuck
-                } else if net > 0.0 {
-                    FrictionMode::Forward
-                } else {
-                    FrictionMode::Backward
-                };
-                self.count_event(te, s.mode)?;
+                self.zero_speed(s, te, ye[0], ye[2])?;
                 return Ok(te);
             }
             t = if h == end - t { end } else { t + h };
@@ -491,6 +501,23 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         Ok(end)
     }
 
+    /// `w` has reached 0 at `te` (position `a`, torque `m1`): stick if `|net| <= mS`, else slip on.
+    fn zero_speed(&mut self, s: &mut PlantState, te: f64, m1: f64, a: f64) -> Result<(), SimError> {
+        s.m1 = m1;
+        s.w = 0.0;
+        s.a = a;
+        let net = self.net(te, m1, a);
+        let ms = self.breakaway.unwrap_or(0.0);
+        s.mode = if net.abs() <= ms {
+            FrictionMode::Stuck
+        } else if net > 0.0 {
+            FrictionMode::Forward
+        } else {
+            FrictionMode::Backward
+        };
+        self.count_event(te, s.mode)
+    }
+
     /// Finds the first `tau` in `(0, h]` where `dir * w` reaches 0, by safeguarded Newton iteration on
     /// the integrated solution (each evaluation a single DOPRI step of size `tau` from the step start),
     /// to a bracket width of `event_tolerance`. Returns `tau` and the state there.
@@ -504,59 +531,149 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         f0: &[f64; 3],
         h: f64,
         y1: &[f64; 3],
-        f1: &[f64; 3],
     ) -> (f64, [f64; 3]) {
-        let tol = self.cfg.event_tolerance;
-        let mut lo = 0.0;
-        let mut hi = h;
-        let mut y_hi = *y1;
         let phi0 = dir * y0[1];
         let phi1 = dir * y1[1];
         // secant start (phi0 >= 0 >= phi1)
-        let mut s = if phi0 > phi1 {
+        let guess = if phi0 > phi1 {
             h * phi0 / (phi0 - phi1)
         } else {
             h
         };
-        let mut dphi_s = dir * f1[1];
-        let _ = dphi_s;
-        for _ in 0..200 {
-            if hi - lo <= tol {
-                break;
-            }
-            if !(s > lo && s < hi) {
-                s = 0.5 * (lo + hi);
-            }
-            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, s);
-            let phi = dir * out.y[1];
-            dphi_s = dir * out.f[1];
-            if phi > 0.0 {
-                lo = s;
+        let mut y_hi = *y1;
+        let tau = bracketed_newton(
+            |tau| {
+                let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, tau);
+                (dir * out.y[1], dir * out.f[1], out.y)
+            },
+            0.0,
+            h,
+            guess,
+            self.cfg.event_tolerance,
+            &mut y_hi,
+        );
+        (tau, y_hi)
+    }
+
+    /// Slip (or frictionless) phase on `[t0, end]` by the closed-form solution of the linear slip
+    /// dynamics: constant `u` and load, affine friction branch `dir mC + kv w`, no cogging.
+    ///
+    /// ```text
+    /// m1 = u + d E,  E = exp(-tau/Tei),  d = m1(0) - u,  F = u - dir mC - m2
+    /// alpha = kv/TM, K = d / (TM (alpha - 1/Tei)), e = exp(-alpha tau),
+    /// p1 = (1 - e)/alpha, p2 = (tau - p1)/alpha       (series in alpha tau when small; kv = 0 gives
+    ///                                                  p1 = tau, p2 = tau^2/2)
+    /// w          = w0 e + (F/TM) p1 + K (E - e)
+    /// TB (a - a0) = w0 p1 + (F/TM) p2 + K (Tei (1 - E) - p1)
+    /// ```
+    ///
+    /// `w` has at most one extremum in the piece (found in closed form), so the first zero is
+    /// bracketed exactly and located by safeguarded Newton iteration to `event_tolerance`.
+    fn slip_exact(
+        &mut self,
+        s: &mut PlantState,
+        u: f64,
+        t0: f64,
+        end: f64,
+        mc: f64,
+        kv: f64,
+    ) -> Result<f64, SimError> {
+        let dir = s.mode.direction();
+        let events = self.breakaway.is_some() && dir != 0.0;
+        let tei = self.plant.tei;
+        let tm = self.plant.tm;
+        let inv_tb = self.inv_tb;
+        let c = dir * mc;
+        let m2 = self.plant.load.value(t0);
+        let f = u - c - m2;
+        let (m10, w0, a0) = (s.m1, s.w, s.a);
+        let d = m10 - u;
+        let alpha = kv / tm;
+        let beta = 1.0 / tei;
+        let k = d / (tm * (alpha - beta));
+        let ftm = f / tm;
+        // TM w'(0) without the viscous part, computed directly so that the sign of w right after a
+        // breakaway (w0 = 0) is exact.
+        let g0 = m10 - c - m2;
+        let eval = |tau: f64| -> [f64; 4] {
+            let y = beta * tau;
+            let gb = -(-y).exp_m1(); // 1 - E
+            let x = alpha * tau;
+            let ga = -(-x).exp_m1(); // 1 - e
+            // p1 = (1 - e)/alpha, p2 = (tau - p1)/alpha, dq = q - p1 with q = (E - e)/(alpha - beta);
+            // series for small rates times tau (kv = 0 included), closed forms otherwise.
+            let (p1, p2) = if x < 1e-3 {
+                (
+                    tau * (1.0 - x / 2.0 + x * x / 6.0 - x * x * x / 24.0),
+                    tau * tau * (0.5 - x / 6.0 + x * x / 24.0 - x * x * x / 120.0),
+                )
             } else {
-                hi = s;
-                y_hi = out.y;
-            }
-            if hi - lo <= tol {
-                break;
-            }
-            let mut next = if dphi_s != 0.0 {
-                s - phi / dphi_s
-            } else {
-                0.5 * (lo + hi)
+                let p1 = ga / alpha;
+                (p1, (tau - p1) / alpha)
             };
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
-            } else if (next - s).abs() < 0.5 * tol {
-                // Newton has converged: probe just across the root to close the bracket.
-                next = if phi > 0.0 {
-                    (next + 0.5 * tol).min(0.5 * (s + hi))
-                } else {
-                    (next - 0.5 * tol).max(0.5 * (s + lo))
-                };
+            let dq = if x.max(y) < 1e-3 {
+                // -b t^2/2 + (ab + b^2) t^3/6 - (a^2 b + a b^2 + b^3) t^4/24 + b(a^3+a^2b+ab^2+b^3) t^5/120
+                let (a, b) = (alpha, beta);
+                tau * tau
+                    * (-b / 2.0
+                        + tau
+                            * ((a * b + b * b) / 6.0
+                                + tau
+                                    * (-(a * a * b + a * b * b + b * b * b) / 24.0
+                                        + tau
+                                            * b
+                                            * (a * a * a + a * a * b + a * b * b + b * b * b)
+                                            / 120.0)))
+            } else {
+                (ga - gb) / (alpha - beta) - p1
+            };
+            let m1 = u + d * (1.0 - gb);
+            let w = w0 * (1.0 - ga) + (g0 * p1 + d * dq) / tm;
+            let da = w0 * p1 + ftm * p2 + k * (tei * gb - p1);
+            let wdot = (m1 - c - kv * w - m2) / tm;
+            [m1, w, a0 + da * inv_tb, wdot]
+        };
+        self.steps += 1;
+        let span = end - t0;
+        if events {
+            // extremum of w: w' = e (alpha (K - w0) + F/TM) - K beta E = 0
+            let r = (alpha * (k - w0) + ftm) / (k * beta);
+            let ext = if k != 0.0 && r > 0.0 {
+                -r.ln() / (beta - alpha)
+            } else {
+                -1.0
+            };
+            let mut lo = 0.0;
+            for cand in [ext, span] {
+                if !(cand > lo && cand <= span) {
+                    continue;
+                }
+                let yc = eval(cand);
+                if dir * yc[1] <= 0.0 {
+                    let mut y_hi = yc;
+                    let tau = bracketed_newton(
+                        |tau| {
+                            let y = eval(tau);
+                            (dir * y[1], dir * y[3], y)
+                        },
+                        lo,
+                        cand,
+                        0.5 * (lo + cand),
+                        self.cfg.event_tolerance,
+                        &mut y_hi,
+                    );
+                    let te = if tau >= span { end } else { t0 + tau };
+                    self.zero_speed(s, te, y_hi[0], y_hi[2])?;
+                    return Ok(te);
+                }
+                lo = cand;
             }
-            s = next;
         }
-        (hi, y_hi)
+        let y = eval(span);
+        s.m1 = y[0];
+        s.w = y[1];
+        s.a = y[2];
+        Ok(end)
     }
 
     #[inline]
@@ -576,66 +693,69 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         ]
     }
 
-    fn jac_lugre(&self, l: &LuGre, y: &[f64; 4]) -> [[f64; 4]; 4] {
-        let w = y[1];
-        let g = l.curve.level(w);
-        let dg = l.curve.level_derivative(w);
-        // d(|w|/g)/dw
-        let dq = w.signum() / g - w.abs() * dg / (g * g);
-        let dzr_dw = 1.0 - y[3] * dq;
-        let dzr_dz = -w.abs() / g;
-        let dcog = self.plant.cogging.as_ref().map_or(0.0, |c| c.slope(y[2]));
-        [
-            [-self.inv_tei, 0.0, 0.0, 0.0],
-            [
-                self.inv_tm,
-                -(l.sigma1 * dzr_dw + l.sigma2) * self.inv_tm,
-                -dcog * self.inv_tm,
-                -(1.0 + l.sigma1 * dzr_dz) * self.inv_tm,
-            ],
-            [0.0, self.inv_tb, 0.0, 0.0],
-            [0.0, l.sigma0 * dzr_dw, 0.0, l.sigma0 * dzr_dz],
-        ]
-    }
-
-    /// LuGre phase on `[t, end]` with the Rosenbrock method.
+    /// LuGre phase on `[t, end]` with RODAS4 (L-stable), adaptive.
     fn dynamic(&mut self, s: &mut PlantState, u: f64, t0: f64, end: f64) -> Result<f64, SimError> {
         let l = self.lugre.expect("dynamic mode only with LuGre");
         let mut t = t0;
         let mut y = [s.m1, s.w, s.a, l.sigma0 * s.z];
+        let mut rejected_last = false;
         while t < end {
             let h = self.step_size(t, end);
             if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
             let f0 = self.rhs_lugre(&l, t, &y, u);
-            let jac = self.jac_lugre(&l, &y);
+            let w = y[1];
+            let (g, dg) = l.curve.level_and_derivative(w);
+            let dq = w.signum() / g - w.abs() * dg / (g * g);
+            let dzr_dw = 1.0 - y[3] * dq;
+            let dzr_dz = -w.abs() / g;
+            let dcog = self.plant.cogging.as_ref().map_or(0.0, |c| c.slope(y[2]));
+            let Some(solver) = LugreSolver::new(
+                1.0 / (ode::RODAS_GAMMA * h),
+                self.inv_tei,
+                self.inv_tm,
+                self.inv_tb,
+                -(l.sigma1 * dzr_dw + l.sigma2) * self.inv_tm,
+                -dcog * self.inv_tm,
+                -(1.0 + l.sigma1 * dzr_dz) * self.inv_tm,
+                l.sigma0 * dzr_dw,
+                l.sigma0 * dzr_dz,
+            ) else {
+                self.h = h * 0.5;
+                self.rejected += 1;
+                continue;
+            };
             let dm2 = self.plant.load.derivative(t);
             let dfdt = [0.0, -dm2 * self.inv_tm, 0.0, 0.0];
-            let out = ode::rosenbrock4(
+            let out = ode::rodas4(
                 &mut |tt, yy| self.rhs_lugre(&l, tt, yy, u),
+                &|b| solver.solve(b),
                 t,
                 &y,
                 &f0,
-                &jac,
                 &dfdt,
                 h,
             );
-            let Some(out) = out else {
-                self.h = h * 0.5;
-                continue;
-            };
             let err = self.error_norm(&y, &out.y, &out.err);
             if self.cfg.fixed_step.is_none() {
                 if !err.is_finite() {
                     self.h = h * 0.2;
+                    self.rejected += 1;
+                    rejected_last = true;
                     continue;
                 }
+                // err^(-1/4) without powf
+                let fac = (0.9 / err.sqrt().sqrt()).clamp(0.2, 6.0);
                 if err > 1.0 {
-                    self.h = h * (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
+                    self.h = h * fac.min(0.9);
+                    self.rejected += 1;
+                    rejected_last = true;
                     continue;
                 }
-                let fac = (0.9 * err.powf(-0.25)).clamp(0.2, 5.0);
+                // no growth right after a rejection (Hairer's rule, avoids thrashing)
+                let fac = if rejected_last { fac.min(1.0) } else { fac };
+                rejected_last = false;
                 self.h = next_h(self.h, h, fac);
             }
             self.steps += 1;
@@ -650,6 +770,75 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     }
 }
 
+/// Solver of `(c I - J) x = r` for the sparsity of the LuGre Jacobian in `y = [m1, w, a, zeta]`:
+///
+/// ```text
+/// J = [ -1/Tei  0    0    0   ]
+///     [  1/TM   j11  j12  j13 ]
+///     [  0      1/TB 0    0   ]
+///     [  0      j31  0    j33 ]
+/// ```
+///
+/// by elimination of `x0`, `x2`, `x3` into the `x1` row: about 20 flops, no pivoting needed
+/// (`c + 1/Tei > 0`, `c - j33 >= c > 0` since `j33 = -sigma0 |w| / g <= 0`).
+struct LugreSolver {
+    i0: f64,
+    ic: f64,
+    i3: f64,
+    d: f64,
+    j10: f64,
+    j12: f64,
+    j13: f64,
+    j21: f64,
+    j31: f64,
+}
+
+impl LugreSolver {
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn new(
+        c: f64,
+        inv_tei: f64,
+        inv_tm: f64,
+        inv_tb: f64,
+        j11: f64,
+        j12: f64,
+        j13: f64,
+        j31: f64,
+        j33: f64,
+    ) -> Option<Self> {
+        let i0 = 1.0 / (c + inv_tei);
+        let ic = 1.0 / c;
+        let i3 = 1.0 / (c - j33);
+        let piv = c - j11 - j12 * inv_tb * ic - j13 * j31 * i3;
+        let d = 1.0 / piv;
+        if !(d.is_finite() && i0.is_finite() && i3.is_finite()) {
+            return None;
+        }
+        Some(Self {
+            i0,
+            ic,
+            i3,
+            d,
+            j10: inv_tm,
+            j12,
+            j13,
+            j21: inv_tb,
+            j31,
+        })
+    }
+
+    #[inline]
+    fn solve(&self, r: &mut [f64; 4]) {
+        let x0 = r[0] * self.i0;
+        let x1 =
+            (r[1] + self.j10 * x0 + self.j12 * r[2] * self.ic + self.j13 * r[3] * self.i3) * self.d;
+        let x2 = (r[2] + self.j21 * x1) * self.ic;
+        let x3 = (r[3] + self.j31 * x1) * self.i3;
+        *r = [x0, x1, x2, x3];
+    }
+}
+
 /// Step-size memory after an accepted step `h` (possibly shortened by a stop below the memory
 /// `mem`) with the controller factor `fac`: a shortened step does not shrink the memory unless its
 /// own error asks for it.
@@ -660,5 +849,84 @@ fn next_h(mem: f64, h: f64, fac: f64) -> f64 {
         mem.min(proposed.max(h))
     } else {
         proposed
+    }
+}
+
+/// First root of `phi` in `(lo, hi]` with `phi(lo) >= 0 >= phi(hi)` (`phi(lo) = 0` allowed at a slip
+/// start), by Newton iteration safeguarded by bisection, until the bracket is narrower than `tol`.
+/// `f(tau)` returns `(phi, dphi/dtau, state)`. Returns the upper bracket end (where `phi <= 0`, the
+/// speed has reached zero) and leaves its state in `state_hi`.
+fn bracketed_newton<Y: Copy>(
+    mut f: impl FnMut(f64) -> (f64, f64, Y),
+    mut lo: f64,
+    mut hi: f64,
+    guess: f64,
+    tol: f64,
+    state_hi: &mut Y,
+) -> f64 {
+    let mut s = guess;
+    for _ in 0..200 {
+        if hi - lo <= tol {
+            break;
+        }
+        if !(s > lo && s < hi) {
+            s = 0.5 * (lo + hi);
+        }
+        let (phi, dphi, y) = f(s);
+        if phi > 0.0 {
+            lo = s;
+        } else {
+            hi = s;
+            *state_hi = y;
+        }
+        if hi - lo <= tol {
+            break;
+        }
+        let mut next = if dphi != 0.0 {
+            s - phi / dphi
+        } else {
+            0.5 * (lo + hi)
+        };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        } else if (next - s).abs() < 0.5 * tol {
+            // Newton has converged: probe just across the root to close the bracket.
+            next = if phi > 0.0 {
+                (next + 0.5 * tol).min(0.5 * (s + hi))
+            } else {
+                (next - 0.5 * tol).max(0.5 * (s + lo))
+            };
+        }
+        s = next;
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn structured_lugre_solve_matches_dense_elimination() {
+        let (c, b0, j10, j21) = (4000.0, 2000.0, 10.0, 1.0);
+        let (j11, j12, j13, j31, j33) = (-2000.0, -3.0, -40.0, 1e5, -7e4);
+        let sol = LugreSolver::new(c, b0, j10, j21, j11, j12, j13, j31, j33).unwrap();
+        let m = [
+            [c + b0, 0.0, 0.0, 0.0],
+            [-j10, c - j11, -j12, -j13],
+            [0.0, -j21, c, 0.0],
+            [0.0, -j31, 0.0, c - j33],
+        ];
+        let r = [1.0, -2.0, 0.5, 3.0];
+        let mut x = r;
+        sol.solve(&mut x);
+        for i in 0..4 {
+            let mx: f64 = (0..4).map(|j| m[i][j] * x[j]).sum();
+            assert!(
+                (mx - r[i]).abs() <= 1e-12 * r[i].abs().max(1.0),
+                "row {i}: {mx} vs {}",
+                r[i]
+            );
+        }
     }
 }

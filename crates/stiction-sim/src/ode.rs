@@ -1,8 +1,8 @@
 //! Single steps of the two embedded Runge-Kutta methods used between samples.
 //!
 //! * [`dopri5`]: Dormand-Prince 5(4), explicit, FSAL, for the non-stiff slip dynamics.
-//! * [`rosenbrock4`]: Shampine's 4(3) Rosenbrock method (A-stable, linearly implicit) for the stiff
-//!   LuGre dynamics; one 4x4 LU factorisation per step.
+//! * [`rodas4`]: Hairer and Wanner's RODAS4, a 4(3) Rosenbrock method (L-stable, stiffly accurate,
+//!   linearly implicit) for the stiff LuGre dynamics; the caller supplies the linear solve.
 
 #![allow(clippy::needless_range_loop)] // index loops read clearer for the small fixed arrays
 
@@ -96,36 +96,123 @@ pub(crate) fn dopri5<const N: usize>(
     StepOut { y: y1, f: k7, err }
 }
 
-// Shampine's 4(3) Rosenbrock parameters (as used by Numerical Recipes' `stiff`).
-mod ros {
-    pub const GAM: f64 = 1.0 / 2.0;
-    pub const A21: f64 = 2.0;
-    pub const A31: f64 = 48.0 / 25.0;
-    pub const A32: f64 = 6.0 / 25.0;
-    pub const C21: f64 = -8.0;
-    pub const C31: f64 = 372.0 / 25.0;
-    pub const C32: f64 = 12.0 / 5.0;
-    pub const C41: f64 = -112.0 / 125.0;
-    pub const C42: f64 = -54.0 / 125.0;
-    pub const C43: f64 = -2.0 / 5.0;
-    pub const B1: f64 = 19.0 / 9.0;
-    pub const B2: f64 = 1.0 / 2.0;
-    pub const B3: f64 = 25.0 / 108.0;
-    pub const B4: f64 = 125.0 / 108.0;
-    pub const E1: f64 = 17.0 / 54.0;
-    pub const E2: f64 = 7.0 / 36.0;
-    pub const E4: f64 = 125.0 / 108.0;
-    pub const C1X: f64 = 1.0 / 2.0;
-    pub const C2X: f64 = -3.0 / 2.0;
-    pub const C3X: f64 = 121.0 / 50.0;
-    pub const C4X: f64 = 29.0 / 250.0;
-    pub const A2X: f64 = 1.0;
-    pub const A3X: f64 = 3.0 / 5.0;
+// RODAS4 (Hairer & Wanner, Solving ODEs II, sec. IV.7; coefficients of `rodas.f`, METH = 1):
+// L-stable, stiffly accurate, order 4 with an embedded order-3 solution; error estimate = last stage.
+mod rodas {
+    pub const GAMMA: f64 = 0.25;
+    pub const A21: f64 = 1.544;
+    pub const A31: f64 = 0.9466785280815826;
+    pub const A32: f64 = 0.2557011698983284;
+    pub const A41: f64 = 3.314825187068521;
+    pub const A42: f64 = 2.896124015972201;
+    pub const A43: f64 = 0.9986419139977817;
+    pub const A51: f64 = 1.221224509226641;
+    pub const A52: f64 = 6.019134481288629;
+    pub const A53: f64 = 12.53708332932087;
+    pub const A54: f64 = -0.687886036105895;
+    pub const C21: f64 = -5.6688;
+    pub const C31: f64 = -2.430093356833875;
+    pub const C32: f64 = -0.2063599157091915;
+    pub const C41: f64 = -0.1073529058151375;
+    pub const C42: f64 = -9.594562251023355;
+    pub const C43: f64 = -20.47028614809616;
+    pub const C51: f64 = 7.496443313967647;
+    pub const C52: f64 = -10.24680431464352;
+    pub const C53: f64 = -33.99990352819905;
+    pub const C54: f64 = 11.7089089320616;
+    pub const C61: f64 = 8.083246795921522;
+    pub const C62: f64 = -7.981132988064893;
+    pub const C63: f64 = -31.52159432874371;
+    pub const C64: f64 = 16.31930543123136;
+    pub const C65: f64 = -6.058818238834054;
+    pub const CS2: f64 = 0.386;
+    pub const CS3: f64 = 0.21;
+    pub const CS4: f64 = 0.63;
+    pub const D1: f64 = 0.25;
+    pub const D2: f64 = -0.1043;
+    pub const D3: f64 = 0.1035;
+    pub const D4: f64 = -0.0362;
+}
+
+/// The `gamma` of [`rodas4`]: the caller factorises `I/(gamma h) - J`.
+pub(crate) const RODAS_GAMMA: f64 = rodas::GAMMA;
+
+/// One RODAS4 step of size `h` from `(t, y)` with `f0 = f(t, y)` and `dfdt = df/dt` there.
+/// `solve(b)` must overwrite `b` with `(I/(gamma h) - J)^{-1} b` (`gamma = RODAS_GAMMA`), the
+/// caller's factorisation (a dense LU or a structured elimination). `StepOut::f` is left zero.
+#[inline]
+pub(crate) fn rodas4<const N: usize>(
+    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    solve: &impl Fn(&mut [f64; N]),
+    t: f64,
+    y: &[f64; N],
+    f0: &[f64; N],
+    dfdt: &[f64; N],
+    h: f64,
+) -> StepOut<N> {
+    use rodas::*;
+    let ih = 1.0 / h;
+    let stage = |fs: &[f64; N], d: f64, terms: &[(f64, &[f64; N])]| {
+        let mut k = [0.0; N];
+        for i in 0..N {
+            let mut v = fs[i] + h * d * dfdt[i];
+            for (c, kj) in terms {
+                v += c * ih * kj[i];
+            }
+            k[i] = v;
+        }
+        solve(&mut k);
+        k
+    };
+    let at = |terms: &[(f64, &[f64; N])]| {
+        let mut u = *y;
+        for (a, kj) in terms {
+            for i in 0..N {
+                u[i] += a * kj[i];
+            }
+        }
+        u
+    };
+    let k1 = stage(f0, D1, &[]);
+    let k2 = stage(&f(t + CS2 * h, &at(&[(A21, &k1)])), D2, &[(C21, &k1)]);
+    let k3 = stage(
+        &f(t + CS3 * h, &at(&[(A31, &k1), (A32, &k2)])),
+        D3,
+        &[(C31, &k1), (C32, &k2)],
+    );
+    let k4 = stage(
+        &f(t + CS4 * h, &at(&[(A41, &k1), (A42, &k2), (A43, &k3)])),
+        D4,
+        &[(C41, &k1), (C42, &k2), (C43, &k3)],
+    );
+    let mut u5 = at(&[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
+    let k5 = stage(
+        &f(t + h, &u5),
+        0.0,
+        &[(C51, &k1), (C52, &k2), (C53, &k3), (C54, &k4)],
+    );
+    for i in 0..N {
+        u5[i] += k5[i];
+    }
+    let k6 = stage(
+        &f(t + h, &u5),
+        0.0,
+        &[(C61, &k1), (C62, &k2), (C63, &k3), (C64, &k4), (C65, &k5)],
+    );
+    let mut y1 = u5;
+    for i in 0..N {
+        y1[i] += k6[i];
+    }
+    StepOut {
+        y: y1,
+        f: [0.0; N],
+        err: k6,
+    }
 }
 
 /// LU factorisation with partial pivoting of a small dense matrix, in place.
 /// Returns `None` if singular.
-#[inline]
+#[cfg(test)]
 fn lu<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> Option<()> {
     for k in 0..N {
         let mut p = k;
@@ -151,8 +238,8 @@ fn lu<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> Option<()>
     Some(())
 }
 
-#[inline]
-fn solve<const N: usize>(a: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
+#[cfg(test)]
+fn lu_solve<const N: usize>(a: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
     for k in 0..N {
         b.swap(k, piv[k]);
         for i in k + 1..N {
@@ -167,69 +254,19 @@ fn solve<const N: usize>(a: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) 
     }
 }
 
-/// One Rosenbrock 4(3) step of size `h` from `(t, y)` with `f0 = f(t, y)`, Jacobian `jac = df/dy`
-/// and `dfdt = df/dt` at `(t, y)`. `None` if `I/(gamma h) - J` is singular. `StepOut::f` is left
-/// zero (not FSAL).
-#[inline]
-pub(crate) fn rosenbrock4<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
-    t: f64,
-    y: &[f64; N],
-    f0: &[f64; N],
-    jac: &[[f64; N]; N],
-    dfdt: &[f64; N],
-    h: f64,
-) -> Option<StepOut<N>> {
-    use ros::*;
+/// A dense solver closure for [`rodas4`] from the Jacobian (tests).
+#[cfg(test)]
+fn dense<const N: usize>(jac: &[[f64; N]; N], h: f64) -> impl Fn(&mut [f64; N]) {
     let mut a = [[0.0; N]; N];
     for i in 0..N {
         for j in 0..N {
             a[i][j] = -jac[i][j];
         }
-        a[i][i] += 1.0 / (GAM * h);
+        a[i][i] += 1.0 / (RODAS_GAMMA * h);
     }
     let mut piv = [0usize; N];
-    lu(&mut a, &mut piv)?;
-    let mut g1 = [0.0; N];
-    for i in 0..N {
-        g1[i] = f0[i] + h * C1X * dfdt[i];
-    }
-    solve(&a, &piv, &mut g1);
-    let mut ys = [0.0; N];
-    for i in 0..N {
-        ys[i] = y[i] + A21 * g1[i];
-    }
-    let fs = f(t + A2X * h, &ys);
-    let mut g2 = [0.0; N];
-    for i in 0..N {
-        g2[i] = fs[i] + h * C2X * dfdt[i] + C21 * g1[i] / h;
-    }
-    solve(&a, &piv, &mut g2);
-    for i in 0..N {
-        ys[i] = y[i] + A31 * g1[i] + A32 * g2[i];
-    }
-    let fs = f(t + A3X * h, &ys);
-    let mut g3 = [0.0; N];
-    for i in 0..N {
-        g3[i] = fs[i] + h * C3X * dfdt[i] + (C31 * g1[i] + C32 * g2[i]) / h;
-    }
-    solve(&a, &piv, &mut g3);
-    let mut g4 = [0.0; N];
-    for i in 0..N {
-        g4[i] = fs[i] + h * C4X * dfdt[i] + (C41 * g1[i] + C42 * g2[i] + C43 * g3[i]) / h;
-    }
-    solve(&a, &piv, &mut g4);
-    let mut y1 = [0.0; N];
-    let mut err = [0.0; N];
-    for i in 0..N {
-        y1[i] = y[i] + B1 * g1[i] + B2 * g2[i] + B3 * g3[i] + B4 * g4[i];
-        err[i] = E1 * g1[i] + E2 * g2[i] + E4 * g4[i];
-    }
-    Some(StepOut {
-        y: y1,
-        f: [0.0; N],
-        err,
-    })
+    lu(&mut a, &mut piv).unwrap();
+    move |b: &mut [f64; N]| lu_solve(&a, &piv, b)
 }
 
 #[cfg(test)]
@@ -246,9 +283,7 @@ mod tests {
         for _ in 0..n {
             let f0 = f(t, &y);
             y = if rosen {
-                rosenbrock4(&mut f, t, &y, &f0, &jac, &[0.0; 2], h)
-                    .unwrap()
-                    .y
+                rodas4(&mut f, &dense(&jac, h), t, &y, &f0, &[0.0; 2], h).y
             } else {
                 dopri5(&mut f, t, &y, &f0, h).y
             };
@@ -264,13 +299,13 @@ mod tests {
     }
 
     #[test]
-    fn rosenbrock_has_order_four() {
+    fn rodas4_has_order_four() {
         let p = (rotation_error(20, true) / rotation_error(40, true)).log2();
         assert!((p - 4.0).abs() < 0.3, "observed order {p}");
     }
 
     #[test]
-    fn rosenbrock_is_stable_on_a_very_stiff_decay() {
+    fn rodas4_is_stable_on_a_very_stiff_decay() {
         // y' = -1e8 (y - cos t): the solution follows cos t; an explicit method would explode at h = 1e-3.
         let mut f = |t: f64, y: &[f64; 1]| [-1e8 * (y[0] - t.cos())];
         let mut y = [1.0];
@@ -279,11 +314,28 @@ mod tests {
         for _ in 0..1000 {
             let f0 = f(t, &y);
             let dfdt = [-1e8 * t.sin()];
-            y = rosenbrock4(&mut f, t, &y, &f0, &[[-1e8]], &dfdt, h)
-                .unwrap()
-                .y;
+            y = rodas4(&mut f, &dense(&[[-1e8]], h), t, &y, &f0, &dfdt, h).y;
             t += h;
         }
         assert!((y[0] - t.cos()).abs() < 1e-6, "{} vs {}", y[0], t.cos());
+    }
+
+    #[test]
+    fn rodas4_is_l_stable_and_its_error_estimate_vanishes_for_stiff_modes() {
+        // y' = lambda y, lambda h = -1e8: one step damps to ~0 and the estimate is ~0 (a method with
+        // R(inf) != 0 would leave the transient and flag it, forcing h ~ 1/|lambda|).
+        let lam = -1e8;
+        let mut f = |_t: f64, y: &[f64; 1]| [lam * y[0]];
+        let out = rodas4(
+            &mut f,
+            &dense(&[[lam]], 1.0),
+            0.0,
+            &[1.0],
+            &[lam],
+            &[0.0],
+            1.0,
+        );
+        assert!(out.y[0].abs() < 1e-6, "R(-1e8) = {}", out.y[0]);
+        assert!(out.err[0].abs() < 1e-6, "estimate {}", out.err[0]);
     }
 }

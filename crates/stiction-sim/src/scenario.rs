@@ -19,6 +19,7 @@ use stiction_design::{
 use crate::engine::{Controller, Engine, EngineConfig, Measurement, Trace};
 use crate::error::SimError;
 use crate::friction::{Friction, FrictionModel};
+use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::plant::Plant;
 use crate::signal::Signal;
 
@@ -53,6 +54,12 @@ pub struct Scenario {
     pub reference: Signal,
     /// Structures, in report order; names unique.
     pub structures: Vec<StructureSpec>,
+    /// Free text: what the scenario is about and why its parameters were chosen.
+    pub description: String,
+    /// Start of the steady-state window of the metrics (s, `0 <= window_start < duration`).
+    pub window_start: f64,
+    /// Stuck-speed band of the metrics for models without an exact stick mode (per-unit, `> 0`).
+    pub stick_speed: f64,
 }
 
 /// A scenario that cannot be run as given.
@@ -229,6 +236,17 @@ impl Scenario {
             });
         }
         positive("duration", self.duration)?;
+        if !(self.window_start.is_finite()
+            && self.window_start >= 0.0
+            && self.window_start < self.duration)
+        {
+            return Err(ScenarioError::invalid(
+                "metrics.window_start",
+                format!(">= 0 and < duration ({})", self.duration),
+                self.window_start,
+            ));
+        }
+        positive("metrics.stick_speed", self.stick_speed)?;
         positive("drive.tm", self.plant.tm)?;
         positive("drive.tb", self.plant.tb)?;
         positive("drive.tei", self.plant.tei)?;
@@ -360,6 +378,25 @@ impl Scenario {
             design,
             trace,
         })
+    }
+
+    /// The metrics settings of this scenario (load-step time from a `Step` load).
+    pub fn metrics_config(&self) -> MetricsConfig {
+        MetricsConfig {
+            mode: self.mode,
+            window_start: self.window_start,
+            load_step: match self.plant.load {
+                Signal::Step { start, .. } => Some(start),
+                _ => None,
+            },
+            stick_speed: self.stick_speed,
+            tb: self.plant.tb,
+        }
+    }
+
+    /// Every metric of a run of this scenario.
+    pub fn metrics(&self, trace: &Trace) -> Metrics {
+        metrics::compute(trace, &self.metrics_config())
     }
 
     /// `true` if the friction model has an exact stick mode (all but none and LuGre).
@@ -535,6 +572,10 @@ pub fn default_step(amplitude: f64) -> Scenario {
             start: 0.0,
         },
         structures,
+        description: "The project's default drive and Karnopp friction, a small position step."
+            .into(),
+        window_start: 0.5,
+        stick_speed: metrics::DEFAULT_STICK_SPEED,
     }
 }
 

@@ -357,16 +357,18 @@ fn non_finite_controller_output_stops_the_run_naming_the_time() {
 
 #[test]
 fn a_diverging_plant_state_is_an_error_not_a_recorded_nan() {
-    // A huge but finite torque reference makes the state overflow to infinity.
+    // A huge but finite torque reference makes the state (or the measured speed) overflow.
     let e = Engine::new(
         Plant::default(),
         FrictionModel::None,
         EngineConfig::default(),
     )
     .unwrap();
-    let mut c = OpenLoop(|m: &stiction_sim::Measurement| if m.k >= 3 { 1e306 } else { 0.0 });
+    let mut c = OpenLoop(|m: &stiction_sim::Measurement| if m.k >= 3 { f64::MAX } else { 0.0 });
     match e.run(&mut c, &Signal::Constant(0.0), 0.1) {
-        Err(SimError::NonFinite { time, .. }) => assert!((3e-3..=5e-3).contains(&time), "{time}"),
+        Err(SimError::NonFinite { time, what }) => {
+            assert!((3e-3..=5e-3).contains(&time), "{what} at {time}")
+        }
         other => panic!("expected a non-finite error, got {other:?}"),
     }
 }
