@@ -199,6 +199,10 @@ impl Default for Stribeck {
     }
 }
 
+/// Beyond `(|w|/wS)^d > 50` the Stribeck term `(mS - mC) exp(-(|w|/wS)^d) < 2e-22 (mS - mC)` is
+/// dropped (an absolute change far below every tolerance; it saves the exponential while sliding).
+const STRIBECK_CUTOFF: f64 = 50.0;
+
 impl Stribeck {
     /// The Stribeck level `g(w) = mC + (mS - mC) exp(-(|w|/wS)^d)` (without the viscous part).
     #[inline]
@@ -209,6 +213,10 @@ impl Stribeck {
         } else {
             x.powf(self.exponent)
         };
+        if e > STRIBECK_CUTOFF {
+            // exp(-50) = 2e-22: the Stribeck hump is below any tolerance, skip the exponential
+            return self.coulomb;
+        }
         self.coulomb + (self.breakaway - self.coulomb) * (-e).exp()
     }
 
@@ -230,6 +238,9 @@ impl Stribeck {
             let p = x.powf(self.exponent);
             (p, self.exponent * p / x)
         };
+        if e > STRIBECK_CUTOFF {
+            return (self.coulomb, 0.0);
+        }
         let ex = (self.breakaway - self.coulomb) * (-e).exp();
         (
             self.coulomb + ex,

@@ -472,7 +472,12 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     }
                     continue;
                 }
-                let fac = (0.9 * err.powf(-0.2)).clamp(0.2, 5.0);
+                // 0.9 err^(-1/5), clamped to [0.2, 5]; (0.9/5)^5 = 1.9e-4 saves the powf
+                let fac = if err < 1.9e-4 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                };
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);
                     self.rejected += 1;
