@@ -1,44 +1,263 @@
-//! `stiction`: design, analysis, simulation and comparison of friction compensation.
+//! `stiction`: design, analysis, simulation and comparison of friction compensation in servo
+//! drives. See the repository README for the scenario file format, the commands and the metrics.
 
-use stiction_sim::metrics::{self, MetricsConfig};
-use stiction_sim::scenario;
+mod exec;
+mod input;
+mod output;
+mod plot;
+mod report;
+mod study;
 
-fn main() -> anyhow::Result<()> {
-    let sc = scenario::default_step(0.001);
-    sc.validate()?;
-    println!("{}", sc.name);
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use exec::{Failure, run_all};
+use stiction_sim::scenario::{Scenario, slug};
+
+#[derive(Parser)]
+#[command(
+    name = "stiction",
+    version,
+    about = "Friction compensation in servo drives: damping-optimum design, exact sampled-data \
+             analysis, exact stick-slip simulation, comparison of structures A, B and C",
+    after_help = "Without a subcommand: runs the built-in study (like `stiction compare --out out`).\n\n\
+Examples:\n  stiction                                  # built-in study -> out/report.html\n  \
+stiction design scenarios/position-step.toml\n  \
+stiction design scenarios/position-step.toml --json > design.json\n  \
+stiction simulate scenarios/low-speed.toml --out runs/low-speed\n  \
+stiction compare --out report                # the built-in study\n  \
+stiction compare a.toml b.toml --out cmp\n\n\
+Exit codes: 0 success, 2 bad input (syntax, unknown key, invalid value, impossible design), \
+1 failed run."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Per structure: Table I parameters, TS, polynomial beside its target, continuous and exact
+    /// discrete poles, largest |z|, noise gain, low-frequency stiffness.
+    #[command(after_help = "Example:\n  stiction design scenarios/position-step.toml --json")]
+    Design {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate every structure: DIR/<structure>.csv, DIR/metrics.json, DIR/<scenario>.svg.
+    #[command(
+        after_help = "Example:\n  stiction simulate scenarios/reversal.toml --out out/reversal"
+    )]
+    Simulate {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Output directory (replaced atomically; nothing written on failure).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run scenarios (default: the built-in study) and write DIR/report.html, DIR/metrics.json
+    /// and one SVG per scenario.
+    #[command(
+        after_help = "Examples:\n  stiction compare --out out\n  stiction compare scenarios/load-step.toml --out out/load"
+    )]
+    Compare {
+        /// Scenario files; none: the built-in study.
+        files: Vec<PathBuf>,
+        /// Output directory (replaced atomically; nothing written on failure).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        None => compare(&[], Path::new("out")),
+        Some(Command::Design { file, json }) => design(&file, json),
+        Some(Command::Simulate { file, out }) => simulate(&file, &out),
+        Some(Command::Compare { files, out }) => compare(&files, &out),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {f}");
+            ExitCode::from(f.code() as u8)
+        }
+    }
+}
+
+fn print(s: &str) -> Result<(), Failure> {
+    let mut o = std::io::stdout().lock();
+    o.write_all(s.as_bytes())
+        .and_then(|_| o.flush())
+        .map_err(|e| Failure::Run(format!("cannot write to stdout: {e}")))
+}
+
+fn design(file: &Path, json: bool) -> Result<(), Failure> {
+    let sc = input::load(file)?;
+    let mut designs = Vec::new();
     for i in 0..sc.structures.len() {
-        let run = match sc.run(i) {
-            Ok(r) => r,
-            Err(e) => {
-                println!("{:<24} {e}", sc.structures[i].name);
-                continue;
-            }
-        };
-        let m = metrics::compute(
-            &run.trace,
-            &MetricsConfig {
-                mode: sc.mode,
-                window_start: 0.5 * sc.duration,
-                load_step: None,
-                stick_speed: metrics::DEFAULT_STICK_SPEED,
-                tb: sc.plant.tb,
-            },
-        );
-        let t = &run.design.tuning;
-        println!(
-            "{:<24} Te={:.3e} TI={:.3e} Kw={:.4} Km={:.3} Ka={:.2} max|z|={:.4} final_err={:.3e} stick={} IAE={:.3e}",
-            run.structure,
-            t.te,
-            t.ti,
-            t.kw,
-            t.km,
-            t.ka.unwrap_or(f64::NAN),
-            run.design.check.max_pole_magnitude,
-            m.final_error,
-            m.stick_phases,
-            m.iae
+        designs.push(
+            sc.design(i)
+                .map_err(|e| Failure::Input(format!("{}: {e}", file.display())))?,
         );
     }
-    Ok(())
+    if json {
+        let v = serde_json::json!({
+            "scenario": sc.name,
+            "mode": output::mode_name(&sc),
+            "structures": sc.structures.iter().zip(&designs)
+                .map(|(s, d)| output::design_json(&s.name, d)).collect::<Vec<_>>(),
+        });
+        let mut s = serde_json::to_string_pretty(&v).map_err(|e| Failure::Run(e.to_string()))?;
+        s.push('\n');
+        return print(&s);
+    }
+    let mut s = format!("{} ({} mode)\n\n", sc.name, output::mode_name(&sc));
+    let rows: Vec<Vec<String>> = sc
+        .structures
+        .iter()
+        .zip(&designs)
+        .map(|(st, d)| {
+            let v = output::design_json(&st.name, d);
+            let g = |k: &str| v.get(k).and_then(|x| x.as_f64());
+            vec![
+                st.name.clone(),
+                output::cell(g("te")),
+                output::cell(g("ti")),
+                output::cell(g("kw")),
+                output::cell(g("km")),
+                output::cell(g("ka")),
+                output::cell(g("ts")),
+                format!("{:.5}", d.check.max_pole_magnitude),
+                output::cell(Some(d.check.least_damping)),
+                output::cell(g("noise_gain")),
+                output::cell(g("stiffness_low_frequency")),
+                if d.check.accepted { "yes" } else { "NO" }.into(),
+            ]
+        })
+        .collect();
+    s.push_str(&output::table(
+        &[
+            "structure",
+            "Te (s)",
+            "TI (s)",
+            "Kw",
+            "Km",
+            "Ka",
+            "TS (s)",
+            "max |z|",
+            "damping",
+            "noise gain",
+            "stiffness(0)",
+            "accepted",
+        ],
+        &rows,
+    ));
+    for (st, d) in sc.structures.iter().zip(&designs) {
+        let v = output::design_json(&st.name, d);
+        let _ = std::fmt::Write::write_fmt(
+            &mut s,
+            format_args!(
+                "\n{}\n  polynomial (ascending s): {}\n  target A(s):              {}\n  continuous poles (1/s):   {}\n  discrete poles:           {}\n",
+                st.name,
+                fmt_list(&d.polynomial),
+                fmt_list(&d.target),
+                fmt_poles(v.get("continuous_poles")),
+                fmt_poles(v.get("discrete_poles")),
+            ),
+        );
+    }
+    print(&s)
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.6e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn fmt_poles(v: Option<&serde_json::Value>) -> String {
+    let Some(a) = v.and_then(|v| v.as_array()) else {
+        return "-".into();
+    };
+    a.iter()
+        .filter_map(|p| Some((p.get(0)?.as_f64()?, p.get(1)?.as_f64()?)))
+        .map(|(re, im)| {
+            if im == 0.0 {
+                format!("{re:.5}")
+            } else {
+                format!("{re:.5}{im:+.5}j")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
+    let sc = input::load(file)?;
+    let results = run_all(vec![sc])?;
+    let sr = &results[0];
+    let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
+    let files = output::simulate_files(sr, svg);
+    output::write_atomic(out, &files)?;
+    print(&format!(
+        "{}\n{}\nwrote {} files to {}\n",
+        sr.scenario.name,
+        output::main_table(sr),
+        files.len(),
+        out.display()
+    ))
+}
+
+fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    let scenarios: Vec<Scenario> = if files.is_empty() {
+        study::builtin()?
+    } else {
+        files
+            .iter()
+            .map(|f| input::load(f))
+            .collect::<Result<_, _>>()?
+    };
+    let results = run_all(scenarios)?;
+    // Figures in parallel too (each is independent); collected in order.
+    use rayon::prelude::*;
+    let svgs: Vec<String> = results
+        .par_iter()
+        .map(plot::scenario_svg)
+        .collect::<Result<_, _>>()
+        .map_err(Failure::Run)?;
+    let mut files_out: Vec<(String, Vec<u8>)> = Vec::new();
+    for (sr, svg) in results.iter().zip(&svgs) {
+        files_out.push((
+            format!("{}.svg", slug(&sr.scenario.name)),
+            svg.clone().into_bytes(),
+        ));
+    }
+    let js = serde_json::json!({
+        "scenarios": results.iter().map(output::scenario_json).collect::<Vec<_>>(),
+    });
+    let mut js = serde_json::to_string_pretty(&js).map_err(|e| Failure::Run(e.to_string()))?;
+    js.push('\n');
+    files_out.push(("metrics.json".into(), js.into_bytes()));
+    files_out.push((
+        "report.html".into(),
+        report::html(&results, &svgs).into_bytes(),
+    ));
+    output::write_atomic(out, &files_out)?;
+    let mut s = String::new();
+    for sr in &results {
+        s.push_str(&format!("{} (simulated)\n", sr.scenario.name));
+        s.push_str(&output::main_table(sr));
+        s.push('\n');
+    }
+    s.push_str(&format!("report: {}\n", out.join("report.html").display()));
+    print(&s)
 }

@@ -1,0 +1,139 @@
+//! Running scenarios x structures in parallel (rayon), in a deterministic result order.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use stiction_sim::metrics::Metrics;
+use stiction_sim::scenario::{Run, Scenario, ScenarioError};
+
+/// Why a command failed: bad input (exit 2) or a failed run (exit 1).
+#[derive(Debug)]
+pub enum Failure {
+    /// The input is wrong (syntax, keys, values, an impossible design).
+    Input(String),
+    /// The input was fine but a run or an output failed.
+    Run(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Input(s) | Failure::Run(s) => f.write_str(s),
+        }
+    }
+}
+
+impl Failure {
+    /// Process exit code.
+    pub fn code(&self) -> i32 {
+        match self {
+            Failure::Input(_) => 2,
+            Failure::Run(_) => 1,
+        }
+    }
+}
+
+impl From<crate::input::BadInput> for Failure {
+    fn from(e: crate::input::BadInput) -> Self {
+        Failure::Input(e.0)
+    }
+}
+
+/// One structure's result.
+pub struct StructureResult {
+    /// The run (design + trace).
+    pub run: Run,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// Has an acceleration estimate (structure B).
+    pub has_estimator: bool,
+    /// Has a disturbance estimate (structure C).
+    pub has_dob: bool,
+}
+
+/// One scenario's results, structures in file order.
+pub struct ScenarioResult {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// One entry per structure.
+    pub structures: Vec<StructureResult>,
+}
+
+fn one(sc: &Scenario, i: usize) -> Result<StructureResult, Failure> {
+    let scenario_err = |e: ScenarioError| {
+        let msg = format!("scenario \"{}\": {e}", sc.name);
+        if e.is_input_error() {
+            Failure::Input(msg)
+        } else {
+            Failure::Run(msg)
+        }
+    };
+    let design = sc.design(i).map_err(scenario_err)?;
+    if design.forced && design.check.max_pole_magnitude >= 1.0 {
+        return Err(Failure::Input(format!(
+            "scenario \"{}\": structure \"{}\": the explicit gains give an unstable exact discrete \
+             loop (largest |z| = {:.6} >= 1); refusing to simulate it (`stiction design` shows the poles)",
+            sc.name, sc.structures[i].name, design.check.max_pole_magnitude
+        )));
+    }
+    let has_estimator = design.cascade.estimator.is_some();
+    let has_dob = design.cascade.dob.is_some();
+    let run = sc.run_design(i, design).map_err(scenario_err)?;
+    let metrics = sc.metrics(&run.trace);
+    Ok(StructureResult {
+        run,
+        metrics,
+        has_estimator,
+        has_dob,
+    })
+}
+
+/// Runs every structure of every scenario, in parallel; results in input order. A progress bar
+/// appears on stderr only when it is a terminal and the work has taken more than a second.
+pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure> {
+    let jobs: Vec<(usize, usize)> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(s, sc)| (0..sc.structures.len()).map(move |i| (s, i)))
+        .collect();
+    let pb = ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::hidden());
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
+        pb.set_style(style);
+    }
+    let tty = std::io::stderr().is_terminal();
+    let shown = AtomicBool::new(false);
+    let start = Instant::now();
+    let results: Vec<Result<StructureResult, Failure>> = jobs
+        .par_iter()
+        .map(|&(s, i)| {
+            let r = one(&scenarios[s], i);
+            if tty && !shown.load(Ordering::Relaxed) && start.elapsed() > Duration::from_secs(1) {
+                shown.store(true, Ordering::Relaxed);
+                pb.set_draw_target(ProgressDrawTarget::stderr());
+            }
+            pb.inc(1);
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut it = results.into_iter();
+    let mut out = Vec::with_capacity(scenarios.len());
+    for sc in scenarios {
+        let mut structures = Vec::with_capacity(sc.structures.len());
+        for _ in 0..sc.structures.len() {
+            // Every job produced exactly one result, in job order; the first failure wins.
+            match it.next() {
+                Some(r) => structures.push(r?),
+                None => return Err(Failure::Run("internal: missing result".into())),
+            }
+        }
+        out.push(ScenarioResult {
+            scenario: sc,
+            structures,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,817 @@
+//! Scenario files: the raw TOML form (serde, unknown keys rejected with the nearest valid key
+//! suggested), and its conversion into one validated [`Scenario`].
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use stiction_design::{
+    DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, Structure,
+};
+use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stribeck};
+use stiction_sim::metrics::DEFAULT_STICK_SPEED;
+use stiction_sim::plant::{Cogging, Plant};
+use stiction_sim::scenario::{Scenario, StructureSpec};
+use stiction_sim::{EngineConfig, Noise, Signal};
+
+/// Bad input: the message says which key, which constraint, and where. Exit code 2.
+#[derive(Debug)]
+pub struct BadInput(pub String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for BadInput {}
+
+fn bad(msg: impl Into<String>) -> BadInput {
+    BadInput(msg.into())
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: String,
+    duration: f64,
+    description: Option<String>,
+    #[serde(default)]
+    drive: RawDrive,
+    friction: Option<RawFriction>,
+    reference: RawSignal,
+    load: Option<RawSignal>,
+    cogging: Option<RawCogging>,
+    metrics: Option<RawMetrics>,
+    #[serde(default, rename = "structure")]
+    structures: Vec<RawStructure>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawDrive {
+    tm: Option<f64>,
+    tb: Option<f64>,
+    tei: Option<f64>,
+    sample_time: Option<f64>,
+    torque_limit: Option<f64>,
+    encoder_resolution: Option<f64>,
+    noise: Option<f64>,
+    seed: Option<u64>,
+    tm_error: Option<f64>,
+    computation_delay: Option<bool>,
+    // physical-units form
+    inertia: Option<f64>,
+    rated_torque: Option<f64>,
+    rated_speed: Option<f64>,
+    peak_torque: Option<f64>,
+    encoder_counts: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawFriction {
+    model: Option<String>,
+    #[serde(rename = "static")]
+    static_: Option<f64>,
+    coulomb: Option<f64>,
+    viscous: Option<f64>,
+    stribeck_speed: Option<f64>,
+    exponent: Option<f64>,
+    sigma0: Option<f64>,
+    sigma1: Option<f64>,
+    sigma2: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawSignal {
+    mode: Option<String>,
+    shape: Option<String>,
+    value: Option<f64>,
+    amplitude: Option<f64>,
+    start: Option<f64>,
+    slope: Option<f64>,
+    frequency: Option<f64>,
+    phase: Option<f64>,
+    offset: Option<f64>,
+    distance: Option<f64>,
+    max_speed: Option<f64>,
+    acceleration: Option<f64>,
+    file: Option<String>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawCogging {
+    amplitude: f64,
+    periods: f64,
+    phase: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawMetrics {
+    window_start: Option<f64>,
+    stick_speed: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawStructure {
+    name: String,
+    kind: String,
+    estimator: Option<String>,
+    te: Option<f64>,
+    km: Option<f64>,
+    tf: Option<f64>,
+    teo: Option<f64>,
+    d2: Option<f64>,
+    d3: Option<f64>,
+    d4: Option<f64>,
+    ti: Option<f64>,
+    kw: Option<f64>,
+    ka: Option<f64>,
+    min_damping: Option<f64>,
+}
+
+/// Levenshtein distance (for "did you mean").
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The candidate closest to `word` (ties: first), if reasonably close.
+pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    candidates
+        .iter()
+        .map(|c| (edit_distance(word, c), *c))
+        .min_by_key(|(d, _)| *d)
+        .filter(|(d, c)| *d <= (c.len().max(word.len()) / 2).max(2))
+        .map(|(_, c)| c)
+}
+
+fn line_col(src: &str, offset: usize) -> (usize, usize) {
+    let before = &src[..offset.min(src.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rfind('\n')
+        .map_or(before.len(), |p| before.len() - p - 1)
+        + 1;
+    (line, col)
+}
+
+/// Turns serde/TOML errors into one line: position, the message, and a suggestion for unknown keys.
+fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().to_string();
+    let pos = e
+        .span()
+        .map(|s| {
+            let (l, c) = line_col(src, s.start);
+            format!(" at line {l}, column {c}")
+        })
+        .unwrap_or_default();
+    let mut text = format!("{path}{pos}: {msg}");
+    if let Some((key, rest)) = msg
+        .strip_prefix("unknown field `")
+        .and_then(|r| r.find('`').map(|e| (&r[..e], &r[e..])))
+    {
+        let expected: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+        text = match nearest(key, &expected) {
+            Some(s) => format!("{path}{pos}: unknown key `{key}`; did you mean `{s}`?"),
+            None => format!(
+                "{path}{pos}: unknown key `{key}`; valid keys here: {}",
+                expected.join(", ")
+            ),
+        };
+    }
+    text
+}
+
+fn choose<'a>(field: &str, value: &str, options: &[&'a str]) -> Result<&'a str, BadInput> {
+    if let Some(o) = options.iter().find(|o| **o == value) {
+        return Ok(o);
+    }
+    let hint = nearest(value, options)
+        .map(|s| format!("; did you mean \"{s}\"?"))
+        .unwrap_or_default();
+    Err(bad(format!(
+        "{field} must be one of {}, got \"{value}\"{hint}",
+        options.join(" | ")
+    )))
+}
+
+fn not_for(field: &str, v: &Option<impl Sized>, what: &str) -> Result<(), BadInput> {
+    if v.is_some() {
+        Err(bad(format!("{field} does not apply to {what}")))
+    } else {
+        Ok(())
+    }
+}
+
+fn require(field: &str, v: Option<f64>, what: &str) -> Result<f64, BadInput> {
+    v.ok_or_else(|| bad(format!("{field} is required for {what}")))
+}
+
+/// Reads a `time,value` CSV (an optional header line, comments with `#`).
+fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, BadInput> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("{field}: cannot read {}: {e}", path.display())))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> = l.split(',').map(str::trim).collect();
+        let parse = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite());
+        match (
+            cols.len(),
+            cols.first().and_then(|s| parse(s)),
+            cols.get(1).and_then(|s| parse(s)),
+        ) {
+            (2, Some(t), Some(v)) => out.push((t, v)),
+            _ if out.is_empty() && i == 0 => {} // header
+            _ => {
+                return Err(bad(format!(
+                    "{field}: {} line {}: expected two finite numbers `time,value`, got `{l}`",
+                    path.display(),
+                    i + 1
+                )));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn signal(
+    prefix: &str,
+    r: &RawSignal,
+    base: Option<&Path>,
+    mode: LoopMode,
+    tb: f64,
+) -> Result<Signal, BadInput> {
+    let shape = r.shape.as_deref().unwrap_or("step");
+    let shape = choose(
+        &format!("{prefix}.shape"),
+        shape,
+        &["constant", "step", "ramp", "sine", "trapezoid", "table"],
+    )?;
+    let k = |key: &str| format!("{prefix}.{key}");
+    let what = format!("shape \"{shape}\"");
+    let allowed: &[&str] = match shape {
+        "constant" => &["value"],
+        "step" => &["amplitude", "start"],
+        "ramp" => &["slope", "start"],
+        "sine" => &["amplitude", "frequency", "phase", "offset"],
+        "trapezoid" => &["distance", "max_speed", "acceleration", "start"],
+        _ => &["file"],
+    };
+    let present: [(&str, bool); 11] = [
+        ("value", r.value.is_some()),
+        ("amplitude", r.amplitude.is_some()),
+        ("start", r.start.is_some()),
+        ("slope", r.slope.is_some()),
+        ("frequency", r.frequency.is_some()),
+        ("phase", r.phase.is_some()),
+        ("offset", r.offset.is_some()),
+        ("distance", r.distance.is_some()),
+        ("max_speed", r.max_speed.is_some()),
+        ("acceleration", r.acceleration.is_some()),
+        ("file", r.file.is_some()),
+    ];
+    for (key, p) in present {
+        if p && !allowed.contains(&key) {
+            return Err(bad(format!(
+                "{} does not apply to {what} (it takes {})",
+                k(key),
+                allowed.join(", ")
+            )));
+        }
+    }
+    let start = r.start.unwrap_or(0.0);
+    Ok(match shape {
+        "constant" => Signal::Constant(require(&k("value"), r.value, &what)?),
+        "step" => Signal::Step {
+            amplitude: require(&k("amplitude"), r.amplitude, &what)?,
+            start,
+        },
+        "ramp" => Signal::Ramp {
+            slope: require(&k("slope"), r.slope, &what)?,
+            start,
+        },
+        "sine" => Signal::Sine {
+            amplitude: require(&k("amplitude"), r.amplitude, &what)?,
+            frequency_hz: require(&k("frequency"), r.frequency, &what)?,
+            phase: r.phase.unwrap_or(0.0),
+            offset: r.offset.unwrap_or(0.0),
+        },
+        "trapezoid" => {
+            let t = Signal::Trapezoid {
+                distance: require(&k("distance"), r.distance, &what)?,
+                max_speed: require(&k("max_speed"), r.max_speed, &what)?,
+                acceleration: require(&k("acceleration"), r.acceleration, &what)?,
+                start,
+            };
+            // In speed mode the reference is the profile's speed w = TB da/dt.
+            match mode {
+                LoopMode::Position => t,
+                LoopMode::Speed => t.speed_profile(tb),
+            }
+        }
+        _ => {
+            let f = r.file.as_deref().unwrap_or_default();
+            let p = match base {
+                Some(b) => b.join(f),
+                None => PathBuf::from(f),
+            };
+            Signal::Table(read_table(&k("file"), &p)?)
+        }
+    })
+}
+
+fn to_f64_check(field: &str, v: f64, cond: bool, constraint: &str) -> Result<f64, BadInput> {
+    if v.is_finite() && cond {
+        Ok(v)
+    } else {
+        Err(bad(format!("{field} must be {constraint}, got {v}")))
+    }
+}
+
+fn structure_of(i: usize, s: &RawStructure) -> Result<Structure, BadInput> {
+    let p = format!("structure[{i}]");
+    let kind = choose(
+        &format!("{p}.kind"),
+        &s.kind,
+        &["standard", "acceleration-feedback", "disturbance-observer"],
+    )?;
+    match kind {
+        "acceleration-feedback" => {
+            let e = s.estimator.as_deref().ok_or_else(|| {
+                bad(format!(
+                    "{p}.estimator is required for kind \"acceleration-feedback\" \
+                     (ideal | difference | filtered | double-derivative | observer)"
+                ))
+            })?;
+            let e = choose(
+                &format!("{p}.estimator"),
+                e,
+                &[
+                    "ideal",
+                    "difference",
+                    "filtered",
+                    "double-derivative",
+                    "observer",
+                ],
+            )?;
+            Ok(Structure::AccelerationFeedback(match e {
+                "ideal" => EstimatorKind::Ideal,
+                "difference" => EstimatorKind::Difference,
+                "filtered" => EstimatorKind::FilteredDifference,
+                "double-derivative" => EstimatorKind::DoubleDerivative,
+                _ => EstimatorKind::Observer,
+            }))
+        }
+        other => {
+            not_for(
+                &format!("{p}.estimator"),
+                &s.estimator,
+                &format!("kind \"{other}\""),
+            )?;
+            Ok(if other == "standard" {
+                Structure::Standard
+            } else {
+                Structure::DisturbanceObserver
+            })
+        }
+    }
+}
+
+fn request(
+    i: usize,
+    s: &RawStructure,
+    drive: Drive,
+    mode: LoopMode,
+    torque_limit: Option<f64>,
+) -> Result<DesignRequest, BadInput> {
+    let p = format!("structure[{i}]");
+    let st = structure_of(i, s)?;
+    let mut req = DesignRequest::new(drive, mode, st);
+    req.torque_limit = torque_limit;
+    req.min_damping = s.min_damping;
+    let what = format!("structure \"{}\" ({})", s.name, st.name());
+    // `tf` is the structure's own filter: TF1, TF2 or the DOB's TF.
+    match st {
+        Structure::DisturbanceObserver => req.tf = s.tf,
+        Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => req.tf1 = s.tf,
+        Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => req.tf2 = s.tf,
+        _ => not_for(
+            &format!("{p}.tf"),
+            &s.tf,
+            &format!("{what}: it has no filter"),
+        )?,
+    }
+    if st == Structure::AccelerationFeedback(EstimatorKind::Observer) {
+        req.teo = s.teo;
+    } else {
+        not_for(
+            &format!("{p}.teo"),
+            &s.teo,
+            &format!("{what}: only the observer has Teo"),
+        )?;
+    }
+    if s.d2.is_some() || s.d3.is_some() || s.d4.is_some() {
+        let d = DampingOptimum::for_mode(mode);
+        let mut opt = DampingOptimum {
+            d2: s.d2.unwrap_or(d.d2),
+            d3: s.d3.unwrap_or(d.d3),
+            d4: s.d4.unwrap_or(d.d4),
+        };
+        for (k, v) in [
+            ("d2", &mut opt.d2),
+            ("d3", &mut opt.d3),
+            ("d4", &mut opt.d4),
+        ] {
+            *v = to_f64_check(&format!("{p}.{k}"), *v, *v > 0.0, "> 0")?;
+        }
+        req.optimum = Some(opt);
+    }
+    let explicit = s.ti.is_some() || s.kw.is_some() || s.ka.is_some();
+    if explicit {
+        let ti = require(&format!("{p}.ti"), s.ti, "explicit gains (with kw, ka)")?;
+        let kw = require(&format!("{p}.kw"), s.kw, "explicit gains (with ti, ka)")?;
+        to_f64_check(&format!("{p}.ti"), ti, ti > 0.0, "> 0")?;
+        to_f64_check(&format!("{p}.kw"), kw, kw >= 0.0, ">= 0")?;
+        let km = s.km.unwrap_or(0.0);
+        to_f64_check(&format!("{p}.km"), km, km >= 0.0, ">= 0")?;
+        if km > 0.0 && !matches!(st, Structure::AccelerationFeedback(_)) {
+            return Err(bad(format!(
+                "{p}.km does not apply to {what}: no acceleration feedback"
+            )));
+        }
+        let ka = match mode {
+            LoopMode::Position => {
+                let ka = require(&format!("{p}.ka"), s.ka, "explicit gains in position mode")?;
+                Some(to_f64_check(&format!("{p}.ka"), ka, ka > 0.0, "> 0")?)
+            }
+            LoopMode::Speed => {
+                not_for(&format!("{p}.ka"), &s.ka, "speed mode (no position loop)")?;
+                None
+            }
+        };
+        not_for(
+            &format!("{p}.te"),
+            &s.te,
+            "explicit gains (te is a design input)",
+        )?;
+        req.gains = Some(ExplicitGains { ti, kw, km, ka });
+    } else {
+        if !matches!(st, Structure::AccelerationFeedback(_)) {
+            not_for(
+                &format!("{p}.te"),
+                &s.te,
+                &format!("{what}: Te is fixed by TS"),
+            )?;
+            not_for(
+                &format!("{p}.km"),
+                &s.km,
+                &format!("{what}: no acceleration feedback"),
+            )?;
+        }
+        if let (Some(_), Some(_)) = (s.te, s.km) {
+            return Err(bad(format!(
+                "{p}: give either te or km, not both (each fixes the other)"
+            )));
+        }
+        if let Some(te) = s.te {
+            to_f64_check(&format!("{p}.te"), te, te > 0.0, "> 0")?;
+        }
+        if let Some(km) = s.km {
+            to_f64_check(&format!("{p}.km"), km, km >= 0.0, ">= 0")?;
+        }
+        req.te = s.te;
+        req.km = s.km;
+    }
+    Ok(req)
+}
+
+/// Parses and validates a scenario file's text. `base` is the directory for `table` files.
+pub fn parse(path_label: &str, src: &str, base: Option<&Path>) -> Result<Scenario, BadInput> {
+    let raw: RawScenario =
+        toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?;
+    convert(&raw, base).map_err(|e| bad(format!("{path_label}: {}", e.0)))
+}
+
+/// Reads and validates a scenario file.
+pub fn load(path: &Path) -> Result<Scenario, BadInput> {
+    let src = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
+    parse(&path.display().to_string(), &src, path.parent())
+}
+
+fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput> {
+    let d = &raw.drive;
+    let mode = match raw.reference.mode.as_deref() {
+        None => LoopMode::Position,
+        Some(m) => match choose("reference.mode", m, &["position", "speed"])? {
+            "speed" => LoopMode::Speed,
+            _ => LoopMode::Position,
+        },
+    };
+    // Physical-units form: TM = J wn / Mn, TB = 60 / n (one revolution is the position base),
+    // encoder quantum 1 / counts, torque limit peak / rated.
+    let physical = d.inertia.is_some() || d.rated_torque.is_some() || d.rated_speed.is_some();
+    let (tm, tb) = if physical {
+        not_for(
+            "drive.tm",
+            &d.tm,
+            "the physical-units form (inertia, rated_torque, rated_speed)",
+        )?;
+        not_for(
+            "drive.tb",
+            &d.tb,
+            "the physical-units form (TB = 60 s / rated_speed)",
+        )?;
+        let what = "the physical-units form";
+        let j = require("drive.inertia", d.inertia, what)?;
+        let mn = require("drive.rated_torque", d.rated_torque, what)?;
+        let n = require("drive.rated_speed", d.rated_speed, what)?;
+        to_f64_check("drive.inertia", j, j > 0.0, "> 0 (kg m^2)")?;
+        to_f64_check("drive.rated_torque", mn, mn > 0.0, "> 0 (N m)")?;
+        to_f64_check("drive.rated_speed", n, n > 0.0, "> 0 (rpm)")?;
+        let wn = n * std::f64::consts::TAU / 60.0;
+        (j * wn / mn, 60.0 / n)
+    } else {
+        not_for(
+            "drive.peak_torque",
+            &d.peak_torque,
+            "the per-unit form (use torque_limit)",
+        )?;
+        not_for(
+            "drive.encoder_counts",
+            &d.encoder_counts,
+            "the per-unit form (use encoder_resolution)",
+        )?;
+        (d.tm.unwrap_or(0.1), d.tb.unwrap_or(1.0))
+    };
+    let torque_limit = match (d.torque_limit, d.peak_torque) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give drive.torque_limit or drive.peak_torque, not both",
+            ));
+        }
+        (Some(l), None) => Some(l),
+        (None, Some(p)) => Some(p / d.rated_torque.unwrap_or(1.0)),
+        (None, None) => None,
+    };
+    let quantum = match (d.encoder_resolution, d.encoder_counts) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give drive.encoder_resolution or drive.encoder_counts, not both",
+            ));
+        }
+        (Some(0.0), None) => None,
+        (Some(q), None) => Some(q),
+        (None, Some(c)) => Some(1.0 / to_f64_check("drive.encoder_counts", c, c >= 1.0, ">= 1")?),
+        (None, None) => None,
+    };
+    let tm_error = d.tm_error.unwrap_or(0.0);
+    to_f64_check("drive.tm_error", tm_error, tm_error > -1.0, "> -1")?;
+    let tei = d.tei.unwrap_or(0.5e-3);
+    let sample_time = d.sample_time.unwrap_or(1e-3);
+    let noise = match d.noise {
+        Some(s) if s != 0.0 => Some(Noise {
+            std_dev: s,
+            seed: d.seed.unwrap_or(1),
+        }),
+        _ => {
+            not_for("drive.seed", &d.seed, "a drive without noise")?;
+            None
+        }
+    };
+    let engine = EngineConfig {
+        sample_time,
+        computation_delay: d.computation_delay.unwrap_or(false),
+        encoder_quantum: quantum,
+        noise,
+        ..EngineConfig::default()
+    };
+    let friction = friction(raw.friction.as_ref(), tm)?;
+    not_for(
+        "load.mode",
+        &raw.load.as_ref().and_then(|l| l.mode.as_ref()),
+        "[load]",
+    )?;
+    let reference = signal("reference", &raw.reference, base, mode, tb)?;
+    let load = match &raw.load {
+        Some(l) => signal("load", l, base, LoopMode::Position, tb)?,
+        None => Signal::Constant(0.0),
+    };
+    let cogging = raw.cogging.as_ref().map(|c| Cogging {
+        amplitude: c.amplitude,
+        periods_per_unit: c.periods,
+        phase: c.phase.unwrap_or(0.0),
+    });
+    let plant = Plant {
+        tm,
+        tb,
+        tei,
+        torque_limit,
+        cogging,
+        load,
+    };
+    let design_tm = tm * (1.0 + tm_error);
+    let ddrive = Drive {
+        tm: design_tm,
+        tb,
+        tei,
+        sample_time,
+    };
+    let structures = if raw.structures.is_empty() {
+        Structure::ALL
+            .iter()
+            .map(|&s| {
+                let mut r = DesignRequest::new(ddrive, mode, s);
+                r.torque_limit = torque_limit;
+                StructureSpec {
+                    name: s.name(),
+                    request: r,
+                }
+            })
+            .collect()
+    } else {
+        raw.structures
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                Ok(StructureSpec {
+                    name: s.name.clone(),
+                    request: request(i + 1, s, ddrive, mode, torque_limit)?,
+                })
+            })
+            .collect::<Result<Vec<_>, BadInput>>()?
+    };
+    let m = raw.metrics.as_ref();
+    let sc = Scenario {
+        name: raw.name.clone(),
+        duration: raw.duration,
+        mode,
+        plant,
+        friction,
+        engine,
+        design_tm,
+        reference,
+        structures,
+        description: raw.description.clone().unwrap_or_default(),
+        window_start: m.and_then(|m| m.window_start).unwrap_or(0.5 * raw.duration),
+        stick_speed: m.and_then(|m| m.stick_speed).unwrap_or(DEFAULT_STICK_SPEED),
+    };
+    sc.validate().map_err(|e| bad(e.to_string()))?;
+    Ok(sc)
+}
+
+fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, BadInput> {
+    let Some(f) = f else {
+        return Ok(FrictionModel::Karnopp(Karnopp::default()));
+    };
+    let model = choose(
+        "friction.model",
+        f.model.as_deref().unwrap_or("karnopp"),
+        &["none", "coulomb", "karnopp", "stribeck", "lugre"],
+    )?;
+    let what = format!("friction model \"{model}\"");
+    let keys: [(&str, bool); 8] = [
+        ("static", f.static_.is_some()),
+        ("coulomb", f.coulomb.is_some()),
+        ("viscous", f.viscous.is_some()),
+        ("stribeck_speed", f.stribeck_speed.is_some()),
+        ("exponent", f.exponent.is_some()),
+        ("sigma0", f.sigma0.is_some()),
+        ("sigma1", f.sigma1.is_some()),
+        ("sigma2", f.sigma2.is_some()),
+    ];
+    let allowed: &[&str] = match model {
+        "none" => &[],
+        "coulomb" => &["coulomb", "viscous"],
+        "karnopp" => &["static", "coulomb", "viscous"],
+        "stribeck" => &["static", "coulomb", "viscous", "stribeck_speed", "exponent"],
+        _ => &[
+            "static",
+            "coulomb",
+            "stribeck_speed",
+            "exponent",
+            "sigma0",
+            "sigma1",
+            "sigma2",
+        ],
+    };
+    for (k, p) in keys {
+        if p && !allowed.contains(&k) {
+            let hint = if model == "lugre" && k == "viscous" {
+                " (LuGre's viscous coefficient is sigma2)".to_string()
+            } else {
+                format!(
+                    " (it takes {})",
+                    if allowed.is_empty() {
+                        "no keys".into()
+                    } else {
+                        allowed.join(", ")
+                    }
+                )
+            };
+            return Err(bad(format!("friction.{k} does not apply to {what}{hint}")));
+        }
+    }
+    let ms = f.static_.unwrap_or(0.1);
+    let mc = f.coulomb.unwrap_or(0.07);
+    let kv = f.viscous.unwrap_or(0.01);
+    let curve = Stribeck {
+        breakaway: ms,
+        coulomb: mc,
+        viscous: kv,
+        stribeck_speed: f.stribeck_speed.unwrap_or(0.001),
+        exponent: f.exponent.unwrap_or(2.0),
+    };
+    Ok(match model {
+        "none" => FrictionModel::None,
+        "coulomb" => FrictionModel::CoulombViscous(CoulombViscous {
+            coulomb: mc,
+            viscous: kv,
+        }),
+        "karnopp" => FrictionModel::Karnopp(Karnopp {
+            breakaway: ms,
+            coulomb: mc,
+            viscous: kv,
+        }),
+        "stribeck" => FrictionModel::Stribeck(curve),
+        _ => {
+            let sigma0 = f.sigma0.unwrap_or(1e5);
+            // Default sigma1 = 2 sqrt(sigma0 TM) critically damps the pre-sliding oscillation.
+            let sigma1 = f.sigma1.unwrap_or(2.0 * (sigma0.max(0.0) * tm).sqrt());
+            FrictionModel::LuGre(LuGre {
+                sigma0,
+                sigma1,
+                curve: Stribeck {
+                    viscous: 0.0,
+                    ..curve
+                },
+                sigma2: f.sigma2.unwrap_or(0.01),
+            })
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edit_distance_and_nearest() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(nearest("tmm", &["tm", "tb", "tei"]), Some("tm"));
+        assert_eq!(
+            nearest("sample_tme", &["tm", "sample_time"]),
+            Some("sample_time")
+        );
+        assert_eq!(nearest("zzzzzzzz", &["tm", "tb"]), None);
+    }
+
+    #[test]
+    fn line_and_column() {
+        let s = "a\nbc\ndef";
+        assert_eq!(line_col(s, 0), (1, 1));
+        assert_eq!(line_col(s, 3), (2, 2));
+        assert_eq!(line_col(s, 5), (3, 1));
+    }
+
+    #[test]
+    fn physical_units_convert_to_per_unit() {
+        // J = 0.001 kg m^2, Mn = 1 N m, 3000 rpm: wn = 314.159 rad/s, TM = J wn / Mn = 0.314 s,
+        // TB = 60/3000 = 0.02 s; 4096 counts: quantum 1/4096; peak 3 N m: limit 3.
+        let src = r#"
+name = "phys"
+duration = 0.1
+[drive]
+inertia = 0.001
+rated_torque = 1.0
+rated_speed = 3000.0
+peak_torque = 3.0
+encoder_counts = 4096
+[reference]
+amplitude = 0.01
+"#;
+        let s = parse("x", src, None).unwrap();
+        assert!((s.plant.tm - 0.001 * 3000.0 * std::f64::consts::TAU / 60.0).abs() < 1e-15);
+        assert!((s.plant.tb - 0.02).abs() < 1e-15);
+        assert_eq!(s.engine.encoder_quantum, Some(1.0 / 4096.0));
+        assert_eq!(s.plant.torque_limit, Some(3.0));
+    }
+}

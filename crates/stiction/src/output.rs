@@ -1,0 +1,323 @@
+//! File formats (CSV, JSON, terminal tables) and the atomic output directory.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+use stiction_design::linalg::roots;
+use stiction_design::{Design, analyze};
+use stiction_sim::scenario::{CHANNELS, Scenario, slug};
+
+use crate::exec::{Failure, ScenarioResult, StructureResult};
+
+/// Number formatting shared by CSV and tables: shortest round-trip digits, exponent form for very
+/// small or large magnitudes. Deterministic.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-4..1e7).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Columns of the per-structure CSV.
+pub const CSV_COLUMNS: [&str; 11] = [
+    "t",
+    "reference",
+    "position",
+    "speed",
+    "speed_measured",
+    "torque_ref",
+    "torque",
+    "friction",
+    "load",
+    "accel_estimate",
+    "disturbance_estimate",
+];
+
+/// One CSV per structure, every sampling instant; empty cells where the structure has no estimate.
+pub fn csv(r: &StructureResult) -> String {
+    let tr = &r.run.trace;
+    let nc = CHANNELS.len();
+    let ie = CHANNELS
+        .iter()
+        .position(|c| *c == "accel_estimate")
+        .unwrap_or(0);
+    let id = CHANNELS
+        .iter()
+        .position(|c| *c == "disturbance_estimate")
+        .unwrap_or(0);
+    let mut s = String::with_capacity(tr.len() * 120);
+    s.push_str(&CSV_COLUMNS.join(","));
+    s.push('\n');
+    for k in 0..tr.len() {
+        let row = &tr.channels[k * nc..(k + 1) * nc];
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{},{},{},{},",
+            num(tr.t[k]),
+            num(tr.reference[k]),
+            num(tr.position[k]),
+            num(tr.speed[k]),
+            num(tr.speed_measured[k]),
+            num(tr.torque_ref[k]),
+            num(tr.torque[k]),
+            num(tr.friction[k]),
+            num(tr.load[k]),
+        );
+        if r.has_estimator {
+            s.push_str(&num(row[ie]));
+        }
+        s.push(',');
+        if r.has_dob {
+            s.push_str(&num(row[id]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn opt(v: Option<f64>) -> Value {
+    match v {
+        Some(x) if x.is_finite() => json!(x),
+        _ => Value::Null,
+    }
+}
+
+/// Metrics of one structure as a JSON object (`null` where a metric does not apply).
+pub fn metrics_json(r: &StructureResult) -> Value {
+    let mut m = serde_json::Map::new();
+    for (k, v) in r.metrics.fields() {
+        m.insert(k.into(), opt(v));
+    }
+    json!({
+        "name": r.run.structure,
+        "structure": r.run.design.request.structure.name(),
+        "metrics": Value::Object(m),
+    })
+}
+
+/// Metrics of one scenario.
+pub fn scenario_json(sr: &ScenarioResult) -> Value {
+    let sc = &sr.scenario;
+    json!({
+        "scenario": sc.name,
+        "mode": mode_name(sc),
+        "duration": sc.duration,
+        "window_start": sc.window_start,
+        "structures": sr.structures.iter().map(metrics_json).collect::<Vec<_>>(),
+    })
+}
+
+/// `position` or `speed`.
+pub fn mode_name(sc: &Scenario) -> &'static str {
+    match sc.mode {
+        stiction_design::LoopMode::Position => "position",
+        stiction_design::LoopMode::Speed => "speed",
+    }
+}
+
+fn poles(v: impl Iterator<Item = (f64, f64)>) -> Value {
+    Value::Array(v.map(|(re, im)| json!([re, im])).collect())
+}
+
+/// Design and analysis of one structure as JSON (`design --json`).
+pub fn design_json(name: &str, d: &Design) -> Value {
+    let t = &d.tuning;
+    let an = analyze(d).ok();
+    let cpoles = match &an {
+        Some(a) => poles(a.continuous_poles.iter().map(|p| (p.re, p.im))),
+        None => roots(&d.polynomial)
+            .map(|p| poles(p.iter().map(|p| (p.re, p.im))))
+            .unwrap_or(Value::Null),
+    };
+    json!({
+        "name": name,
+        "structure": d.request.structure.name(),
+        "te": t.te,
+        "ti": t.ti,
+        "kw": t.kw,
+        "ka": opt(t.ka),
+        "km": t.km,
+        "ts": t.ts,
+        "filters": {
+            "tf": opt(d.filters.tf), "tf1": opt(d.filters.tf1),
+            "tf2": opt(d.filters.tf2), "teo": opt(d.filters.teo),
+        },
+        "d2": d.optimum.d2, "d3": d.optimum.d3, "d4": d.optimum.d4,
+        "polynomial": d.polynomial,
+        "target": d.target,
+        "continuous_poles": cpoles,
+        "discrete_poles": poles(d.check.poles.iter().map(|p| (p.re, p.im))),
+        "max_pole_magnitude": d.check.max_pole_magnitude,
+        "dominant_damping": d.check.dominant_damping,
+        "least_damping": d.check.least_damping,
+        "accepted": d.check.accepted,
+        "explicit_gains": d.forced,
+        "noise_gain": opt(an.as_ref().map(|a| a.noise_gain)),
+        "stiffness_low_frequency": opt(an.as_ref().map(|a| a.stiffness.low_frequency)),
+        "stiffness_minimum": opt(an.as_ref().map(|a| a.stiffness.minimum)),
+        "discrete_overshoot_percent": opt(an.as_ref().map(|a| a.step.overshoot_percent)),
+        "discrete_settling_time": opt(an.as_ref().and_then(|a| a.step.settling_time_2pc)),
+    })
+}
+
+/// A plain text table (first column left-aligned, the rest right-aligned).
+pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let nc = header.len();
+    let mut w: Vec<usize> = header.iter().map(|h| h.len()).collect();
+    for r in rows {
+        for (j, c) in r.iter().enumerate().take(nc) {
+            w[j] = w[j].max(c.chars().count());
+        }
+    }
+    let mut s = String::new();
+    let line = |s: &mut String, cells: &[String]| {
+        for (j, c) in cells.iter().enumerate().take(nc) {
+            let pad = w[j] - c.chars().count();
+            if j == 0 {
+                s.push_str(c);
+                s.push_str(&" ".repeat(pad));
+            } else {
+                s.push_str("  ");
+                s.push_str(&" ".repeat(pad));
+                s.push_str(c);
+            }
+        }
+        s.push('\n');
+    };
+    line(
+        &mut s,
+        &header.iter().map(|h| h.to_string()).collect::<Vec<_>>(),
+    );
+    let total: usize = w.iter().sum::<usize>() + 2 * (nc - 1);
+    s.push_str(&"-".repeat(total));
+    s.push('\n');
+    for r in rows {
+        line(&mut s, r);
+    }
+    s
+}
+
+/// Short numeric cell: 3 significant digits, `-` for `None`.
+pub fn cell(v: Option<f64>) -> String {
+    match v {
+        None => "-".into(),
+        Some(0.0) => "0".into(),
+        Some(x) if x.fract() == 0.0 && x.abs() < 1e6 => format!("{x}"),
+        Some(x) if (1e-2..1e4).contains(&x.abs()) => format!("{x:.3}"),
+        Some(x) => format!("{x:.2e}"),
+    }
+}
+
+/// Columns of the main metrics table.
+pub const MAIN_COLUMNS: [(&str, &str); 10] = [
+    ("IAE", "iae"),
+    ("max|e|", "max_abs_error"),
+    ("ss err", "steady_state_error"),
+    ("stick", "stick_phases"),
+    ("stuck s", "stuck_time"),
+    ("cycle amp", "limit_cycle_amplitude"),
+    ("ripple rms", "speed_ripple_rms"),
+    ("flat s", "flat_spot_duration"),
+    ("load peak", "load_peak_deviation"),
+    ("m1R noise", "torque_noise_rms"),
+];
+
+/// Rows of the main table for one scenario.
+pub fn main_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
+    sr.structures
+        .iter()
+        .map(|r| {
+            let f = r.metrics.fields();
+            let get = |key: &str| f.iter().find(|(k, _)| *k == key).and_then(|(_, v)| *v);
+            let mut row = vec![r.run.structure.clone()];
+            row.extend(MAIN_COLUMNS.iter().map(|(_, k)| cell(get(k))));
+            row
+        })
+        .collect()
+}
+
+/// The main table of one scenario as text.
+pub fn main_table(sr: &ScenarioResult) -> String {
+    let mut h = vec!["structure"];
+    h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
+    table(&h, &main_rows(sr))
+}
+
+/// Writes `files` (name, contents) into `dir` atomically: everything goes into a fresh temporary
+/// directory beside `dir`, which then replaces `dir`. On any failure nothing is left behind and an
+/// existing `dir` is untouched.
+pub fn write_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), Failure> {
+    let io = |what: &str, p: &Path, e: std::io::Error| {
+        Failure::Run(format!("{what} {}: {e}", p.display()))
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {} exists and is not a directory",
+            dir.display()
+        )));
+    }
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {}: parent directory {} does not exist",
+            dir.display(),
+            parent.display()
+        )));
+    }
+    let base = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
+    let old = parent.join(format!(".{base}.old-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir(&tmp).map_err(|e| io("cannot create", &tmp, e))?;
+    let result = (|| {
+        for (name, data) in files {
+            let p = tmp.join(name);
+            std::fs::write(&p, data).map_err(|e| io("cannot write", &p, e))?;
+        }
+        if dir.exists() {
+            std::fs::rename(dir, &old).map_err(|e| io("cannot move aside", dir, e))?;
+            if let Err(e) = std::fs::rename(&tmp, dir) {
+                let _ = std::fs::rename(&old, dir);
+                return Err(io("cannot rename into", dir, e));
+            }
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            std::fs::rename(&tmp, dir).map_err(|e| io("cannot rename into", dir, e))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+/// `<slug>.csv` per structure, `metrics.json`, `<scenario-slug>.svg`.
+pub fn simulate_files(sr: &ScenarioResult, svg: String) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = sr
+        .structures
+        .iter()
+        .map(|r| {
+            (
+                format!("{}.csv", slug(&r.run.structure)),
+                csv(r).into_bytes(),
+            )
+        })
+        .collect();
+    let mut js = serde_json::to_string_pretty(&scenario_json(sr)).unwrap_or_default();
+    js.push('\n');
+    files.push(("metrics.json".into(), js.into_bytes()));
+    files.push((format!("{}.svg", slug(&sr.scenario.name)), svg.into_bytes()));
+    files
+}

@@ -1,0 +1,237 @@
+//! The self-contained `report.html`: design table, metrics table, inline SVG, and a short reading
+//! of each scenario generated from the measured numbers.
+
+use std::fmt::Write as _;
+
+use crate::exec::ScenarioResult;
+use crate::output::{MAIN_COLUMNS, cell, main_rows, mode_name};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn html_table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = String::from("<table><thead><tr>");
+    for h in header {
+        let _ = write!(s, "<th>{}</th>", esc(h));
+    }
+    s.push_str("</tr></thead><tbody>");
+    for r in rows {
+        s.push_str("<tr>");
+        for (j, c) in r.iter().enumerate() {
+            if j == 0 {
+                let _ = write!(s, "<th>{}</th>", esc(c));
+            } else {
+                let _ = write!(s, "<td>{}</td>", esc(c));
+            }
+        }
+        s.push_str("</tr>");
+    }
+    s.push_str("</tbody></table>");
+    s
+}
+
+/// Design rows: Te, TI, Kw, Km, Ka, TS, filters, largest |z|, accepted.
+pub fn design_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
+    sr.structures
+        .iter()
+        .map(|r| {
+            let d = &r.run.design;
+            let t = &d.tuning;
+            let f = &d.filters;
+            let filt = [("TF", f.tf), ("TF1", f.tf1), ("TF2", f.tf2), ("Teo", f.teo)]
+                .iter()
+                .filter_map(|(n, v)| v.map(|v| format!("{n}={}", cell(Some(v)))))
+                .collect::<Vec<_>>()
+                .join(" ");
+            vec![
+                r.run.structure.clone(),
+                cell(Some(t.te)),
+                cell(Some(t.ti)),
+                cell(Some(t.kw)),
+                cell(Some(t.km)),
+                cell(t.ka),
+                cell(Some(t.ts)),
+                if filt.is_empty() { "-".into() } else { filt },
+                format!("{:.4}", d.check.max_pole_magnitude),
+                if d.forced {
+                    "explicit gains".into()
+                } else if d.check.accepted {
+                    "yes".into()
+                } else {
+                    "no".into()
+                },
+            ]
+        })
+        .collect()
+}
+
+/// Design table header.
+pub const DESIGN_HEADER: [&str; 10] = [
+    "structure",
+    "Te (s)",
+    "TI (s)",
+    "Kw",
+    "Km",
+    "Ka",
+    "TS (s)",
+    "filter (s)",
+    "max |z|",
+    "accepted",
+];
+
+/// A few sentences on what the numbers of one scenario show.
+pub fn reading(sr: &ScenarioResult) -> String {
+    let s = &sr.structures;
+    let a = &s[0];
+    let best = s
+        .iter()
+        .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
+        .unwrap_or(a);
+    let mut out = format!(
+        "Lowest IAE: {} ({} against {} for {}).",
+        best.run.structure,
+        cell(Some(best.metrics.iae)),
+        cell(Some(a.metrics.iae)),
+        a.run.structure
+    );
+    let m = &a.metrics;
+    let _ = write!(
+        out,
+        " {} sticks {} time(s) after the first motion, {} s stuck in total",
+        a.run.structure,
+        m.stick_phases,
+        cell(Some(m.stuck_time))
+    );
+    match m.limit_cycle {
+        Some(c) => {
+            let _ = write!(
+                out,
+                ", and ends in a stick-slip limit cycle (amplitude {}, period {} s).",
+                cell(Some(c.amplitude)),
+                cell(Some(c.period))
+            );
+        }
+        None => out.push('.'),
+    }
+    if let Some(f) = m.flat_spot_duration {
+        let _ = write!(
+            out,
+            " At the speed reversal it stays stuck for {} s (flat spot), peak error {}.",
+            cell(Some(f)),
+            cell(m.reversal_peak_error)
+        );
+    }
+    if let Some(p) = m.load_peak_deviation {
+        let _ = write!(
+            out,
+            " After the load step it deviates by {} and recovers {}.",
+            cell(Some(p)),
+            match m.load_recovery_time {
+                Some(t) => format!("in {} s", cell(Some(t))),
+                None => "not within the run".into(),
+            }
+        );
+    }
+    let cycles: Vec<&str> = s
+        .iter()
+        .filter(|r| r.metrics.limit_cycle.is_some())
+        .map(|r| r.run.structure.as_str())
+        .collect();
+    if cycles.is_empty() {
+        out.push_str(" No structure ends in a limit cycle.");
+    } else {
+        let _ = write!(out, " Limit cycles: {}.", cycles.join(", "));
+    }
+    let noisiest = s
+        .iter()
+        .max_by(|x, y| {
+            x.metrics
+                .torque_noise_rms
+                .total_cmp(&y.metrics.torque_noise_rms)
+        })
+        .unwrap_or(a);
+    let _ = write!(
+        out,
+        " Largest torque-reference variation in the window (noise cost): {} ({}).",
+        noisiest.run.structure,
+        cell(Some(noisiest.metrics.torque_noise_rms))
+    );
+    out
+}
+
+/// The whole report.
+pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
+    let mut s = String::from(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>stiction: friction compensation comparison (simulated)</title><style>\
+         body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
+         table{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}\
+         th,td{border:1px solid #bbb;padding:3px 7px}td{text-align:right}\
+         thead th{background:#eee}.note{color:#555}svg{max-width:100%;height:auto}\
+         </style></head><body>\n<h1>Friction compensation: comparison of structures A, B, C</h1>\n\
+         <p class=\"note\">All results are <b>simulated</b> (stiction-sim: exact stick-slip, \
+         sampled-data engine, the stiction-control cascade). Drives and friction parameters are \
+         the project's choices, not measurements. Structures: A = P position + modified PI speed \
+         controller; B = A + acceleration-torque feedback Km with the named estimator; C = A + \
+         disturbance observer. Metric definitions: see the README.</p>\n",
+    );
+    let _ = writeln!(s, "<h2>Summary (IAE per scenario and structure)</h2>");
+    if let Some(first) = results.first() {
+        let mut h: Vec<String> = vec!["scenario".into()];
+        h.extend(first.structures.iter().map(|r| r.run.structure.clone()));
+        let same = results.iter().all(|r| {
+            r.structures.len() == first.structures.len()
+                && r.structures
+                    .iter()
+                    .zip(&first.structures)
+                    .all(|(a, b)| a.run.structure == b.run.structure)
+        });
+        if same {
+            let rows: Vec<Vec<String>> = results
+                .iter()
+                .map(|r| {
+                    let mut row = vec![r.scenario.name.clone()];
+                    row.extend(r.structures.iter().map(|x| cell(Some(x.metrics.iae))));
+                    row
+                })
+                .collect();
+            let hr: Vec<&str> = h.iter().map(String::as_str).collect();
+            s.push_str(&html_table(&hr, &rows));
+        }
+    }
+    for (sr, svg) in results.iter().zip(svgs) {
+        let sc = &sr.scenario;
+        let _ = writeln!(s, "<h2>{} <small>(simulated)</small></h2>", esc(&sc.name));
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">{} mode, {} s, TM = {} s (design TM = {} s), T = {} s, friction: {}.</p>",
+            mode_name(sc),
+            sc.duration,
+            sc.plant.tm,
+            sc.design_tm,
+            sc.engine.sample_time,
+            esc(&format!("{:?}", sc.friction))
+        );
+        if !sc.description.is_empty() {
+            let _ = writeln!(s, "<p>{}</p>", esc(&sc.description));
+        }
+        s.push_str("<h3>Design</h3>");
+        s.push_str(&html_table(&DESIGN_HEADER, &design_rows(sr)));
+        s.push_str("<h3>Metrics</h3>");
+        let mut h = vec!["structure"];
+        h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
+        s.push_str(&html_table(&h, &main_rows(sr)));
+        let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
+        // Inline the SVG without its XML prolog.
+        let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+        s.push_str("<figure>");
+        s.push_str(body);
+        s.push_str("</figure>\n");
+    }
+    s.push_str("</body></html>\n");
+    s
+}
