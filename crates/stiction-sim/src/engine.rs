@@ -264,7 +264,12 @@ impl<F: Friction> Engine<F> {
             let m2 = self.plant.load.value(t);
             let cog = self.plant.cogging_torque(state.a);
             let mf = hybrid.friction_torque(t, &state);
-            let ma = state.m1 - mf - m2 - cog;
+            // exactly 0 while stuck (friction balances the net torque by definition)
+            let ma = if state.mode == FrictionMode::Stuck {
+                0.0
+            } else {
+                state.m1 - mf - m2 - cog
+            };
             // Nothing non-finite reaches the controller or the trace (the state itself is checked
             // after every interval; derived quantities such as wm may still overflow).
             if !(am.is_finite() && wm.is_finite() && ma.is_finite() && mf.is_finite()) {

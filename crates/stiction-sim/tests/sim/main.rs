@@ -4,6 +4,7 @@ mod cascade;
 mod common;
 mod convergence;
 mod energy;
+mod engine;
 mod lugre;
 mod stick;
 mod validation;
