@@ -13,6 +13,7 @@ mod common;
 use common::*;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::Instant;
 use stiction_control::*;
 
 const LEN: usize = 4096;
@@ -46,22 +47,39 @@ fn record<F: Real>(cas: &Cascade<F>) -> Vec<CascadeInput<F>> {
         .collect()
 }
 
+/// One control step as a drive's interrupt handler would call it: a real call (not inlined into
+/// the benchmark loop, so coefficients are read from memory every time as on the target).
+#[inline(never)]
+fn control_step<F: Real>(
+    cas: &Cascade<F>,
+    state: &mut CascadeState<F>,
+    input: &CascadeInput<F>,
+) -> F {
+    cas.update(state, *input).output
+}
+
 fn bench_type<F: Real>(c: &mut Criterion, ty: &str) {
     let mut group = c.benchmark_group(format!("step/{ty}"));
     for (name, cas) in structures::<F>(DRIVE, true, Some(3.0)) {
         let inputs = record(&cas);
         assert!(inputs.iter().all(|i| i.position.is_finite()));
         group.bench_function(name, |b| {
-            let mut s = CascadeState::default();
-            let mut k = 0usize;
-            b.iter(|| {
-                if k == LEN {
-                    k = 0;
-                    s = CascadeState::default();
+            // iter_custom: state, index and inputs are locals of the timed loop (a plain loop, as
+            // in a drive's control task), not captures of criterion's closure.
+            b.iter_custom(|iters| {
+                let mut s = CascadeState::default();
+                let mut k = 0usize;
+                let start = Instant::now();
+                for _ in 0..iters {
+                    if k == LEN {
+                        k = 0;
+                        s = CascadeState::default();
+                    }
+                    let input = black_box(&inputs[k]);
+                    k += 1;
+                    black_box(control_step(&cas, &mut s, input));
                 }
-                let input = black_box(inputs[k]);
-                k += 1;
-                black_box(black_box(&cas).update(&mut s, input).output)
+                start.elapsed()
             })
         });
     }

@@ -120,12 +120,35 @@ impl<F: Real> Cascade<F> {
     /// sample's `m1R[k-1]`.
     #[inline]
     pub fn update(&self, state: &mut CascadeState<F>, input: CascadeInput<F>) -> CascadeOutput<F> {
+        // Why the dispatch: the payload of an absent part (`dob: None`) is uninitialized memory,
+        // and the optimizer may speculatively multiply it (the result is discarded, but a
+        // subnormal garbage value costs a microcode assist of ~100 cycles on x86; measured 4x
+        // slower steps). Each copy of `step` reads only the parts that are present.
+        match &self.dob {
+            Some(dob) => self.step(state, input, Some(dob)),
+            None => self.step(state, input, None),
+        }
+    }
+
+    #[inline(always)]
+    fn step(
+        &self,
+        state: &mut CascadeState<F>,
+        input: CascadeInput<F>,
+        dob: Option<&DisturbanceObserver<F>>,
+    ) -> CascadeOutput<F> {
         let speed_meas = self
             .differentiator
             .update(&mut state.differentiator, input.position);
-        let speed_ref = match &self.mode {
-            Mode::Speed => input.reference,
-            Mode::Position(p) => p.update(input.reference, input.position),
+        // Ka is read only in position mode and replaced by 0 otherwise (no garbage speculation).
+        let (position_mode, ka) = match &self.mode {
+            Mode::Position(p) => (true, p.ka),
+            Mode::Speed => (false, F::ZERO),
+        };
+        let speed_ref = if position_mode {
+            PositionP { ka }.update(input.reference, input.position)
+        } else {
+            input.reference
         };
         let accel_estimate = self.estimator.as_ref().map(|e| {
             e.update(
@@ -138,10 +161,7 @@ impl<F: Real> Cascade<F> {
                 },
             )
         });
-        let disturbance_estimate = self
-            .dob
-            .as_ref()
-            .map(|d| d.estimate(&state.dob, speed_meas));
+        let disturbance_estimate = dob.map(|d| d.estimate(&state.dob, speed_meas));
         let pi = self.pi.update(
             &mut state.pi,
             PiInput {
@@ -152,7 +172,7 @@ impl<F: Real> Cascade<F> {
                 disturbance: disturbance_estimate.unwrap_or(F::ZERO),
             },
         );
-        if let Some(d) = &self.dob {
+        if let Some(d) = dob {
             d.advance(&mut state.dob, speed_meas, pi.output);
         }
         state.torque_ref_prev = pi.output;

@@ -213,7 +213,17 @@ impl<F: Real> ModifiedPi<F> {
         let rest = proportional + acceleration + disturbance;
         let mut integral = state.integral + increment;
         let mut unlimited = integral + rest;
-        let Some(limit) = self.torque_limit else {
+        // Payloads are read only for the variant present and replaced by 0 otherwise, so the
+        // optimizer never speculates arithmetic on uninitialized (possibly subnormal) bytes.
+        let (limited, limit) = match self.torque_limit {
+            Some(limit) => (true, limit),
+            None => (false, F::ZERO),
+        };
+        let (back_calculation, back_gain) = match self.anti_windup {
+            AntiWindup::BackCalculation { gain } => (true, gain),
+            _ => (false, F::ZERO),
+        };
+        if !limited {
             // No branch on values: the step is exactly linear.
             state.integral = integral;
             return PiOutput {
@@ -225,7 +235,7 @@ impl<F: Real> ModifiedPi<F> {
                 output: unlimited,
                 saturated: false,
             };
-        };
+        }
         if let AntiWindup::Clamp = self.anti_windup {
             // Advance the integral at most up to the limit, never back against the error. A
             // non-finite increment is never cut: it must reach the output.
@@ -260,9 +270,10 @@ impl<F: Real> ModifiedPi<F> {
         } else {
             (unlimited, false)
         };
-        state.integral = match self.anti_windup {
-            AntiWindup::BackCalculation { gain } => integral + gain * (output - unlimited),
-            _ => integral,
+        state.integral = if back_calculation {
+            integral + back_gain * (output - unlimited)
+        } else {
+            integral
         };
         PiOutput {
             integral,

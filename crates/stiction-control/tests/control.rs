@@ -965,3 +965,99 @@ fn fixture_structures_settle() {
         assert!(peak > 1e20, "{peak}");
     }
 }
+
+/// x86-64 MXCSR access (the denormal-operand flag DE, bit 1, is sticky).
+#[cfg(target_arch = "x86_64")]
+mod mxcsr {
+    pub fn get() -> u32 {
+        let mut x = 0u32;
+        // SAFETY: stmxcsr only stores the 32-bit control/status register to `x`.
+        unsafe { core::arch::asm!("stmxcsr [{}]", in(reg) &mut x, options(nostack)) };
+        x
+    }
+    pub fn set(x: u32) {
+        // SAFETY: ldmxcsr loads a value obtained from stmxcsr with only status flags changed.
+        unsafe { core::arch::asm!("ldmxcsr [{}]", in(reg) &x, options(nostack)) };
+    }
+}
+
+/// Regression guard for a measured 4x slowdown: the optimizer speculatively multiplied the
+/// uninitialized payload of `dob: None`; when those bytes happened to be a subnormal number, every
+/// step took a ~100-cycle microcode assist on x86. The step must read no payload of an absent part.
+/// We leave subnormal bytes in every absent payload (assigning `None` over `Some(subnormal)`
+/// normally keeps them) and check the denormal-operand flag over a closed-loop run whose own
+/// values are all normal. Meaningful in release builds (`cargo test --release`: it failed there,
+/// "A position false limit None", before the fix); in debug builds, and in the `test-fast`
+/// profile whose overflow checks change the code generation, the old code was not speculated
+/// either and it passes.
+/// A real call, as a drive's control task makes it (the cascade's coefficients read through a
+/// reference, the step not inlined into the test loop).
+#[cfg(target_arch = "x86_64")]
+#[inline(never)]
+fn control_step<F: Real>(cas: &Cascade<F>, s: &mut CascadeState<F>, input: &CascadeInput<F>) -> F {
+    cas.update(s, *input).output
+}
+
+#[cfg(target_arch = "x86_64")]
+fn no_subnormal_operands<F: Real>() {
+    let tiny = c::<F>(if F::EPSILON.to_f64() < 1e-10 {
+        1e-310
+    } else {
+        1e-40
+    });
+    assert!(tiny != F::ZERO && tiny.abs() < c(1e-30));
+    for position in [false, true] {
+        for limit in [None, Some(3.0)] {
+            for (name, base) in structures::<F>(DRIVE, position, limit) {
+                for aw in [
+                    AntiWindup::None,
+                    AntiWindup::Clamp,
+                    AntiWindup::BackCalculation { gain: c(0.5) },
+                ] {
+                    let mut cas = base;
+                    cas.pi.anti_windup = AntiWindup::BackCalculation { gain: tiny };
+                    cas.pi.anti_windup = aw;
+                    if cas.dob.is_none() {
+                        cas.dob = Some(DisturbanceObserver {
+                            pole: tiny,
+                            gain: tiny,
+                        });
+                        cas.dob = None;
+                    }
+                    if !position {
+                        cas.mode = Mode::Position(PositionP { ka: tiny });
+                        cas.mode = Mode::Speed;
+                    }
+                    if limit.is_none() {
+                        cas.pi.torque_limit = Some(tiny);
+                        cas.pi.torque_limit = None;
+                    }
+                    let cas = std::hint::black_box(cas);
+                    let mut s = CascadeState::default();
+                    let mut plant = RigidPlant::default();
+                    let before = mxcsr::get();
+                    mxcsr::set(before & !0x3f);
+                    let mut flags = 0;
+                    for _ in 0..200 {
+                        let u = control_step(&cas, &mut s, &input(0.01, plant.a));
+                        flags |= mxcsr::get() & 0x2;
+                        plant.step(DRIVE, u.to_f64(), 0.1);
+                        mxcsr::set(mxcsr::get() & !0x3f);
+                    }
+                    mxcsr::set(before);
+                    assert_eq!(
+                        flags, 0,
+                        "{name} position {position} limit {limit:?} {aw:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn no_subnormal_operands_from_absent_parts() {
+    no_subnormal_operands::<f32>();
+    no_subnormal_operands::<f64>();
+}
