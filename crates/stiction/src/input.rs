@@ -183,7 +183,7 @@ fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
         .strip_prefix("unknown field `")
         .and_then(|r| r.find('`').map(|e| (&r[..e], &r[e..])))
     {
-        let expected: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+        let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
         text = match nearest(key, &expected) {
             Some(s) => format!("{path}{pos}: unknown key `{key}`; did you mean `{s}`?"),
             None => format!(

@@ -254,7 +254,7 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
     output::write_atomic(out, &files_out)?;
     let mut s = String::new();
     for sr in &results {
-        s.push_str(&format!("{} (simulated)\n", sr.scenario.name));
+        s.push_str(&format!("{}\n", report::labelled(&sr.scenario.name)));
         s.push_str(&output::main_table(sr));
         s.push('\n');
     }

@@ -67,6 +67,21 @@ fn decimate(t: &[f64], v: &[f64], t0: f64, t1: f64, buckets: usize) -> Vec<(f64,
     out
 }
 
+/// Tick label: 0 for values that are rounding noise against the axis span, else 3 significant
+/// digits.
+fn tick(v: f64, span: f64) -> String {
+    if v.abs() <= 1e-9 * span.abs() {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-2..1e4).contains(&a) {
+        let d = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.d$}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
 fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in series {
@@ -118,7 +133,7 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(p.y_label)
         .label_style(("sans-serif", 11))
         .axis_desc_style(("sans-serif", 12))
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .y_label_formatter(&|v| tick(*v, hi - lo))
         .x_labels(8)
         .y_labels(6)
         .draw()
@@ -211,7 +226,7 @@ pub fn scenario_svg(sr: &ScenarioResult) -> Result<String, String> {
         root.fill(&WHITE).map_err(|x| format!("plot: {x:?}"))?;
         let (head, body) = root.split_vertically(30);
         head.draw(&Text::new(
-            format!("{} (simulated)", sc.name),
+            crate::report::labelled(&sc.name),
             (10, 6),
             ("sans-serif", 18).into_font(),
         ))

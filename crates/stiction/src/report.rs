@@ -6,6 +6,15 @@ use std::fmt::Write as _;
 use crate::exec::ScenarioResult;
 use crate::output::{MAIN_COLUMNS, cell, main_rows, mode_name};
 
+/// The scenario name marked as simulated (once).
+pub fn labelled(name: &str) -> String {
+    if name.contains("simulated") {
+        name.to_string()
+    } else {
+        format!("{name} (simulated)")
+    }
+}
+
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -205,7 +214,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
     }
     for (sr, svg) in results.iter().zip(svgs) {
         let sc = &sr.scenario;
-        let _ = writeln!(s, "<h2>{} <small>(simulated)</small></h2>", esc(&sc.name));
+        let _ = writeln!(s, "<h2>{}</h2>", esc(&labelled(&sc.name)));
         let _ = writeln!(
             s,
             "<p class=\"note\">{} mode, {} s, TM = {} s (design TM = {} s), T = {} s, friction: {}.</p>",

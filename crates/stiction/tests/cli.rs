@@ -1,0 +1,549 @@
+//! End-to-end tests of the `stiction` command line: every shipped scenario, golden metrics, one
+//! test per bad-input class, and CSV/JSON parsed back against the documented schema.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stiction"))
+}
+
+/// Runs `cmd`, asserts success, returns stdout.
+fn stdout_ok(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn shipped() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(scenarios_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const CSV_COLUMNS: &str = "t,reference,position,speed,speed_measured,torque_ref,torque,friction,load,accel_estimate,disturbance_estimate";
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Parses a CSV written by `simulate`: header, then rows of 11 cells (numbers or empty).
+fn parse_csv(path: &Path) -> (Vec<String>, Vec<Vec<Option<f64>>>) {
+    let mut rd = csv::ReaderBuilder::new().from_path(path).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let rows = rd
+        .records()
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .map(|c| {
+                    if c.is_empty() {
+                        None
+                    } else {
+                        let v: f64 = c.parse().unwrap();
+                        assert!(v.is_finite());
+                        Some(v)
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn every_shipped_scenario_simulates_and_parses_back() {
+    let files = shipped();
+    assert_eq!(files.len(), 6, "the built-in study has six scenarios");
+    let tmp = tempfile::tempdir().unwrap();
+    for f in &files {
+        let out = tmp.path().join(f.file_stem().unwrap());
+        bin()
+            .arg("simulate")
+            .arg(f)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let m = json(&out.join("metrics.json"));
+        let structures = m["structures"].as_array().unwrap();
+        // Every structure of MODEL.md runs in each scenario: A, B with all five estimators, C.
+        assert_eq!(structures.len(), 7, "{}", f.display());
+        let src = std::fs::read_to_string(f).unwrap();
+        let t_sample: f64 = src
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("sample_time = "))
+            .map_or(1e-3, |v| v.parse().unwrap());
+        let mode = m["mode"].as_str().unwrap().to_string();
+        for s in structures {
+            let name = s["name"].as_str().unwrap();
+            let kind = s["structure"].as_str().unwrap();
+            let slug: String = name
+                .to_ascii_lowercase()
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+                .collect();
+            let (header, rows) = parse_csv(&out.join(format!("{slug}.csv")));
+            assert_eq!(header.join(","), CSV_COLUMNS);
+            let duration = m["duration"].as_f64().unwrap();
+            let n = (duration / t_sample - 1e-9).ceil() as usize;
+            assert_eq!(rows.len(), n + 1, "one row per sampling instant");
+            for (k, r) in rows.iter().enumerate() {
+                assert_eq!(r.len(), 11);
+                assert!((r[0].unwrap() - k as f64 * t_sample).abs() < 1e-12);
+                for c in &r[..9] {
+                    assert!(c.is_some(), "plant columns are never empty");
+                }
+                assert_eq!(
+                    r[9].is_some(),
+                    kind.starts_with("B/"),
+                    "{name}: accel_estimate"
+                );
+                assert_eq!(r[10].is_some(), kind == "C", "{name}: disturbance_estimate");
+            }
+            // IAE recomputed from the CSV (its numbers round-trip exactly): T sum_{k<n} |r - y|.
+            let yi = if mode == "position" { 2 } else { 3 };
+            let iae: f64 = rows[..n]
+                .iter()
+                .map(|r| (r[1].unwrap() - r[yi].unwrap()).abs() * t_sample)
+                .sum();
+            let got = s["metrics"]["iae"].as_f64().unwrap();
+            assert!(
+                (iae - got).abs() <= 1e-12 * got.abs().max(1e-300),
+                "{name}: {iae} vs {got}"
+            );
+            for (k, v) in s["metrics"].as_object().unwrap() {
+                assert!(v.is_null() || v.as_f64().is_some_and(f64::is_finite), "{k}");
+            }
+        }
+        let svg = std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|e| e == "svg")
+            })
+            .count();
+        assert_eq!(svg, 1);
+    }
+}
+
+#[test]
+fn design_json_matches_the_schema() {
+    for f in shipped() {
+        let out = bin().arg("design").arg(&f).arg("--json").output().unwrap();
+        assert!(out.status.success(), "{}", f.display());
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        for s in v["structures"].as_array().unwrap() {
+            for key in [
+                "name",
+                "te",
+                "ti",
+                "kw",
+                "ka",
+                "km",
+                "ts",
+                "polynomial",
+                "target",
+                "continuous_poles",
+                "discrete_poles",
+                "max_pole_magnitude",
+            ] {
+                assert!(s.get(key).is_some(), "{key} missing");
+            }
+            let poles = s["discrete_poles"].as_array().unwrap();
+            let maxz = poles
+                .iter()
+                .map(|p| {
+                    let p = p.as_array().unwrap();
+                    assert_eq!(p.len(), 2, "poles are [re, im]");
+                    p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap())
+                })
+                .fold(0.0f64, f64::max);
+            let reported = s["max_pole_magnitude"].as_f64().unwrap();
+            assert!((maxz - reported).abs() < 1e-12);
+            assert!(reported < 1.0, "every default design is stable");
+            let poly: Vec<f64> = serde_json::from_value(s["polynomial"].clone()).unwrap();
+            let target: Vec<f64> = serde_json::from_value(s["target"].clone()).unwrap();
+            assert_eq!(poly.len(), target.len());
+            // Designed by Table I (no explicit gains): the normalized polynomial is the damping
+            // optimum's target coefficient by coefficient.
+            for (a, b) in poly.iter().zip(&target) {
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-30), "{a} vs {b}");
+            }
+            let cp = s["continuous_poles"].as_array().unwrap();
+            assert_eq!(cp.len(), poly.len() - 1);
+        }
+    }
+    // The text form names the same columns.
+    let f = scenarios_dir().join("position-step.toml");
+    let text = stdout_ok(bin().arg("design").arg(&f));
+    assert!(text.contains("max |z|") && text.contains("noise gain"));
+}
+
+#[test]
+fn compare_builtin_study_is_deterministic_and_self_contained() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    for d in [&a, &b] {
+        let out = bin().arg("compare").arg("--out").arg(d).output().unwrap();
+        assert!(out.status.success());
+        // No progress bar when stderr is not a terminal.
+        assert!(
+            out.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.contains(&"report.html".to_string()));
+    assert!(names.contains(&"metrics.json".to_string()));
+    assert_eq!(names.iter().filter(|n| n.ends_with(".svg")).count(), 6);
+    for n in &names {
+        assert_eq!(
+            std::fs::read(a.join(n)).unwrap(),
+            std::fs::read(b.join(n)).unwrap(),
+            "{n} differs between two runs"
+        );
+    }
+    let html = std::fs::read_to_string(a.join("report.html")).unwrap();
+    assert_eq!(html.matches("<svg").count(), 6, "figures inline");
+    assert!(!html.contains("src=\"http"), "no external resources");
+    assert!(html.contains("simulated"));
+    assert!(html.contains("Reading."));
+    // Files given explicitly give the same metrics as the embedded copies.
+    let c = tmp.path().join("c");
+    let mut cmd = bin();
+    cmd.arg("compare");
+    for f in shipped_in_study_order() {
+        cmd.arg(f);
+    }
+    cmd.arg("--out").arg(&c).assert().success();
+    assert_eq!(
+        std::fs::read(a.join("metrics.json")).unwrap(),
+        std::fs::read(c.join("metrics.json")).unwrap()
+    );
+}
+
+fn shipped_in_study_order() -> Vec<PathBuf> {
+    [
+        "low-speed",
+        "reversal",
+        "position-step",
+        "position-move",
+        "load-step",
+        "virtual-lab",
+    ]
+    .iter()
+    .map(|n| scenarios_dir().join(format!("{n}.toml")))
+    .collect()
+}
+
+/// The main table of the built-in study (3 significant digits: the tolerance of this golden test
+/// is half a unit in the third digit; counts are exact). The runs are deterministic, so on this
+/// machine the numbers are reproduced bit for bit; another libm may move a last digit of the
+/// stick-slip figures, which are sensitive by nature (UPDATE_EXPECT=1 regenerates after review).
+#[test]
+fn golden_main_table_of_the_builtin_study() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = bin()
+        .arg("compare")
+        .arg("--out")
+        .arg(tmp.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let table: String = text
+        .lines()
+        .filter(|l| !l.starts_with("report:"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    expect_test::expect_file!["golden/study.txt"].assert_eq(&table);
+}
+
+/// Expected physics, independent of the snapshot: what each scenario is about shows in A.
+#[test]
+fn structure_a_shows_each_phenomenon() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = tmp.path().join("o");
+    bin().arg("compare").arg("--out").arg(&o).assert().success();
+    let m = json(&o.join("metrics.json"));
+    let sc = |name: &str| -> Value {
+        m["scenarios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["scenario"].as_str().unwrap().starts_with(name))
+            .unwrap()["structures"][0]["metrics"]
+            .clone()
+    };
+    let low = sc("low constant speed");
+    assert!(
+        low["limit_cycle"].as_f64().unwrap() == 1.0,
+        "stick-slip at low speed"
+    );
+    assert!(low["stick_phases"].as_f64().unwrap() >= 10.0);
+    let rev = sc("speed reversal");
+    assert!(
+        rev["flat_spot_duration"].as_f64().unwrap() >= 0.02,
+        "flat spot at reversal"
+    );
+    let step = sc("small position step");
+    assert!(
+        step["limit_cycle"].as_f64().unwrap() == 1.0,
+        "hunting at the target"
+    );
+    let mv = sc("position move");
+    assert!(
+        mv["stick_phases"].as_f64().unwrap() >= 1.0,
+        "sticks at the end of the move"
+    );
+    let load = sc("load-torque step");
+    assert!(load["load_peak_deviation"].as_f64().unwrap() > 0.0);
+}
+
+// ---- bad input: one test per class; message, exit code 2, and --out absent ----
+
+fn assert_bad(file_text: &str, expect: &[&str]) {
+    assert_bad_design(file_text, expect, 2);
+}
+
+/// As [`assert_bad`], with the exit code expected of `design` (0 where analysing is valid).
+fn assert_bad_design(file_text: &str, expect: &[&str], design_code: i32) {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "bad.toml", file_text);
+    for cmd in ["simulate", "compare"] {
+        let out = tmp.path().join(format!("out-{cmd}"));
+        let o = bin()
+            .arg(cmd)
+            .arg(&f)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        for e in expect {
+            assert!(err.contains(e), "{cmd}: expected `{e}` in: {err}");
+        }
+        assert!(!out.exists(), "--out must stay absent");
+        // no temporary directory left behind either
+        let left: Vec<_> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+    }
+    // `design` reports the same input errors with exit code 2.
+    let o = bin().arg("design").arg(&f).output().unwrap();
+    assert_eq!(o.status.code(), Some(design_code));
+}
+
+const GOOD: &str = r#"
+name = "t"
+duration = 0.2
+[drive]
+tm = 0.1
+[reference]
+mode = "position"
+amplitude = 0.001
+[[structure]]
+name = "A"
+kind = "standard"
+"#;
+
+#[test]
+fn good_base_file_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(tmp.path().join("o"))
+        .assert()
+        .success();
+}
+
+#[test]
+fn bad_toml_syntax_reports_line_and_column() {
+    let text = GOOD.replace("tm = 0.1", "tm = = 0.1");
+    assert_bad(&text, &["bad.toml at line 5, column"]);
+}
+
+#[test]
+fn unknown_key_suggests_the_nearest() {
+    assert_bad(
+        &GOOD.replace("tm = 0.1", "tmm = 0.1"),
+        &["unknown key `tmm`", "did you mean `tm`?"],
+    );
+    assert_bad(
+        &GOOD.replace("amplitude = 0.001", "amplitud = 0.001"),
+        &["unknown key `amplitud`", "did you mean `amplitude`?"],
+    );
+}
+
+#[test]
+fn unknown_choice_suggests_the_nearest() {
+    assert_bad(
+        &GOOD.replace("kind = \"standard\"", "kind = \"standart\""),
+        &[
+            "structure[1].kind must be one of",
+            "did you mean \"standard\"?",
+        ],
+    );
+}
+
+#[test]
+fn invalid_value_names_key_and_constraint() {
+    assert_bad(
+        &GOOD.replace("tm = 0.1", "tm = -1.0"),
+        &["drive.tm must be > 0, got -1"],
+    );
+    assert_bad(
+        &format!("{GOOD}\n[friction]\nmodel = \"karnopp\"\nstatic = 0.05\ncoulomb = 0.07\n"),
+        &["friction.static must be >= friction.coulomb (0.07), got 0.05"],
+    );
+    assert_bad(
+        &GOOD.replace("amplitude = 0.001", "amplitude = 0.001\nslope = 2.0"),
+        &["reference.slope does not apply to shape \"step\""],
+    );
+}
+
+#[test]
+fn impossible_design_is_explained() {
+    // te larger than the Km = 0 value needs Km < 0.
+    let text = GOOD.replace(
+        "name = \"A\"\nkind = \"standard\"",
+        "name = \"B\"\nkind = \"acceleration-feedback\"\nestimator = \"ideal\"\nte = 0.1",
+    );
+    assert_bad(&text, &["structure \"B\"", "design impossible", "< 0"]);
+}
+
+#[test]
+fn unstable_explicit_gains_are_refused() {
+    // TI = 1e-5 s is far too aggressive for T = 1 ms: the exact discrete loop is unstable.
+    let text = GOOD.replace(
+        "kind = \"standard\"",
+        "kind = \"standard\"\nti = 1e-5\nkw = 33.0\nka = 60.0",
+    );
+    assert_bad_design(&text, &["unstable exact discrete loop", "|z|"], 0);
+    // `design` shows it (exit 0): the analysis of a given tuning is a valid question.
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "u.toml", &text);
+    assert!(stdout_ok(bin().arg("design").arg(&f)).contains("NO"));
+}
+
+#[test]
+fn failed_run_exits_1_and_writes_nothing() {
+    // A valid file whose run blows up: a bristle stiffness of 1e300 makes the LuGre state
+    // non-finite within the first step.
+    let text = format!("{GOOD}\n[friction]\nmodel = \"lugre\"\nsigma0 = 1e300\nsigma1 = 0.0\n");
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "f.toml", &text);
+    let out = tmp.path().join("o");
+    let o = bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("run failed"));
+    assert!(!out.exists());
+}
+
+#[test]
+fn existing_out_is_replaced_only_on_success() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "old").unwrap();
+    let bad = write(
+        tmp.path(),
+        "bad.toml",
+        &GOOD.replace("tm = 0.1", "tm = 0.0"),
+    );
+    bin()
+        .arg("simulate")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2);
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "old"
+    );
+    let good = write(tmp.path(), "good.toml", GOOD);
+    bin()
+        .arg("simulate")
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(!out.join("keep.txt").exists());
+    assert!(out.join("metrics.json").exists());
+}
+
+#[test]
+fn table_reference_reads_a_csv_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    write(
+        tmp.path(),
+        "ref.csv",
+        "time,value\n0,0\n0.05,0.001\n0.2,0.001\n",
+    );
+    let text = GOOD.replace("amplitude = 0.001", "shape = \"table\"\nfile = \"ref.csv\"");
+    let f = write(tmp.path(), "t.toml", &text);
+    let out = tmp.path().join("o");
+    bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let (_, rows) = parse_csv(&out.join("a.csv"));
+    // linear interpolation of the table at t = 0.025: 0.0005
+    assert!((rows[25][1].unwrap() - 0.0005).abs() < 1e-15);
+    assert_eq!(rows[100][1], Some(0.001));
+}
+
+#[test]
+fn help_has_examples() {
+    assert!(stdout_ok(bin().arg("--help")).contains("Examples:"));
+    assert!(stdout_ok(bin().args(["compare", "--help"])).contains("Example"));
+}
