@@ -123,8 +123,17 @@ fn breakaway_under_sine_load() {
     );
 }
 
-fn coast(mc: f64, kv: f64, w0: f64) {
-    let plant = Plant::default();
+/// `runge_kutta`: a zero-amplitude cogging disables the closed-form slip, so the DOPRI5 path and its
+/// Newton event location on re-integrated steps are tested against the same analytic stop time.
+fn coast(mc: f64, kv: f64, w0: f64, runge_kutta: bool) {
+    let plant = Plant {
+        cogging: runge_kutta.then_some(stiction_sim::Cogging {
+            amplitude: 0.0,
+            periods_per_unit: 1.0,
+            phase: 0.0,
+        }),
+        ..Plant::default()
+    };
     let friction = CoulombViscous {
         coulomb: mc,
         viscous: kv,
@@ -166,7 +175,9 @@ fn coast(mc: f64, kv: f64, w0: f64) {
     }
     let (te, mode) = h.last_event().unwrap();
     assert_eq!(mode, FrictionMode::Stuck);
-    // event tolerance 1e-12 s
+    // event tolerance 1e-12 s. With DOPRI5 the integrated speed also carries the local error, far
+    // below that here (w is linear in t for kv = 0, integrated exactly up to rounding; for kv > 0 the
+    // slow exp(-kv t/TM) at rtol 1e-8): measured <= 5e-13 s on both paths.
     assert!(
         (te - t_stop).abs() <= 1e-12,
         "stop at {te} vs {t_stop} (diff {:e})",
@@ -209,11 +220,14 @@ fn coast(mc: f64, kv: f64, w0: f64) {
 
 #[test]
 fn coulomb_coast_down_stops_at_tm_w0_over_mc() {
-    coast(0.07, 0.0, 0.05);
-    coast(0.07, 0.0, -0.2);
+    for rk in [false, true] {
+        coast(0.07, 0.0, 0.05, rk);
+        coast(0.07, 0.0, -0.2, rk);
+    }
 }
 
 #[test]
 fn coulomb_viscous_coast_down_stops_at_analytic_time() {
-    coast(0.07, 0.01, 0.3);
+    coast(0.07, 0.01, 0.3, false);
+    coast(0.07, 0.01, 0.3, true);
 }
