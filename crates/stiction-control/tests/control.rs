@@ -1024,6 +1024,26 @@ fn no_subnormal_operands<F: Real>() {
                         });
                         cas.dob = None;
                     }
+                    let junk = Observer {
+                        n: 4,
+                        phi: [[tiny; 4]; 4],
+                        gamma: [tiny; 4],
+                        c: [tiny; 4],
+                        l: [tiny; 4],
+                        out: [tiny; 4],
+                        out_u: tiny,
+                    };
+                    match cas.estimator {
+                        None => {
+                            cas.estimator = Some(AccelerationEstimator::Observer(junk));
+                            cas.estimator = None;
+                        }
+                        Some(AccelerationEstimator::Ideal) => {
+                            cas.estimator = Some(AccelerationEstimator::Observer(junk));
+                            cas.estimator = Some(AccelerationEstimator::Ideal);
+                        }
+                        _ => {}
+                    }
                     if !position {
                         cas.mode = Mode::Position(PositionP { ka: tiny });
                         cas.mode = Mode::Speed;
