@@ -517,6 +517,13 @@ fn all_components_finite<F: Real>(
             },
         );
         prop_assert!(o.output.is_finite() && o.unlimited.is_finite() && ps.integral.is_finite());
+        if let Some(limit) = pi.torque_limit {
+            // The limit holds, and the flag says exactly when it cut.
+            prop_assert!(o.output.abs() <= limit);
+            prop_assert_eq!(o.saturated, o.unlimited.abs() > limit);
+        } else {
+            prop_assert!(o.output == o.unlimited && !o.saturated);
+        }
         let e = est.update(
             &mut es,
             EstimatorInput {
