@@ -98,7 +98,43 @@ pub struct Metrics {
     pub torque_noise_rms: f64,
 }
 
+/// Names of [`Metrics::fields`], in order.
+pub const FIELD_NAMES: [&str; 23] = [
+    "iae",
+    "ise",
+    "itae",
+    "max_abs_error",
+    "final_error",
+    "steady_state_error",
+    "overshoot_percent",
+    "rise_time",
+    "settling_time",
+    "stick_phases",
+    "stuck_time",
+    "limit_cycle",
+    "limit_cycle_amplitude",
+    "limit_cycle_period",
+    "speed_ripple_rms",
+    "speed_ripple_pp",
+    "reversals",
+    "flat_spot_duration",
+    "reversal_peak_error",
+    "load_peak_deviation",
+    "load_recovery_time",
+    "torque_ref_rms",
+    "torque_noise_rms",
+];
+
 impl Metrics {
+    /// The value of the metric `name` (one of [`FIELD_NAMES`]); `None` if it does not apply or
+    /// the name is unknown.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.fields()
+            .into_iter()
+            .find(|(k, _)| *k == name)
+            .and_then(|(_, v)| v)
+    }
+
     /// Names and values of every scalar metric, in a fixed order (for tables, JSON, CSV).
     /// Limit-cycle figures appear as `limit_cycle_amplitude` and `limit_cycle_period`.
     pub fn fields(&self) -> Vec<(&'static str, Option<f64>)> {
@@ -544,6 +580,18 @@ mod tests {
         assert_eq!(m.load_peak_deviation, Some(1.0));
         // |e| > 0.1 for k = 6..=9 (1, .5, .25, .125); k = 10 gives 0.0625: recovered at t10 - 0.05
         assert!((m.load_recovery_time.unwrap() - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn field_names_match_fields() {
+        let m = compute(
+            &trace(0.1, &[0.0; 3], &[0.0; 3], &[false; 3]),
+            &cfg(LoopMode::Position, 0.1),
+        );
+        let names: Vec<&str> = m.fields().iter().map(|(k, _)| *k).collect();
+        assert_eq!(names, FIELD_NAMES);
+        assert_eq!(m.get("iae"), Some(0.0));
+        assert_eq!(m.get("nonsense"), None);
     }
 
     #[test]

@@ -60,6 +60,9 @@ pub struct Scenario {
     pub window_start: f64,
     /// Stuck-speed band of the metrics for models without an exact stick mode (per-unit, `> 0`).
     pub stick_speed: f64,
+    /// The metric that sums up this scenario in the study's main table (one of
+    /// [`metrics::FIELD_NAMES`]).
+    pub headline: String,
 }
 
 /// A scenario that cannot be run as given.
@@ -247,6 +250,13 @@ impl Scenario {
             ));
         }
         positive("metrics.stick_speed", self.stick_speed)?;
+        if !metrics::FIELD_NAMES.contains(&self.headline.as_str()) {
+            return Err(ScenarioError::Invalid {
+                field: "metrics.headline".into(),
+                constraint: "the name of a metric".into(),
+                value: format!("\"{}\"", self.headline),
+            });
+        }
         positive("drive.tm", self.plant.tm)?;
         positive("drive.tb", self.plant.tb)?;
         positive("drive.tei", self.plant.tei)?;
@@ -576,6 +586,7 @@ pub fn default_step(amplitude: f64) -> Scenario {
             .into(),
         window_start: 0.5,
         stick_speed: metrics::DEFAULT_STICK_SPEED,
+        headline: "iae".into(),
     }
 }
 

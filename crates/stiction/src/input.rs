@@ -8,7 +8,7 @@ use stiction_design::{
     DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, Structure,
 };
 use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stribeck};
-use stiction_sim::metrics::DEFAULT_STICK_SPEED;
+use stiction_sim::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
 use stiction_sim::plant::{Cogging, Plant};
 use stiction_sim::scenario::{Scenario, StructureSpec};
 use stiction_sim::{EngineConfig, Noise, Signal};
@@ -112,6 +112,7 @@ struct RawCogging {
 struct RawMetrics {
     window_start: Option<f64>,
     stick_speed: Option<f64>,
+    headline: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -659,6 +660,10 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput>
             .collect::<Result<Vec<_>, BadInput>>()?
     };
     let m = raw.metrics.as_ref();
+    let headline = match m.and_then(|m| m.headline.as_deref()) {
+        Some(h) => choose("metrics.headline", h, &FIELD_NAMES)?.to_string(),
+        None => "iae".to_string(),
+    };
     let sc = Scenario {
         name: raw.name.clone(),
         duration: raw.duration,
@@ -672,6 +677,7 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput>
         description: raw.description.clone().unwrap_or_default(),
         window_start: m.and_then(|m| m.window_start).unwrap_or(0.5 * raw.duration),
         stick_speed: m.and_then(|m| m.stick_speed).unwrap_or(DEFAULT_STICK_SPEED),
+        headline,
     };
     sc.validate().map_err(|e| bad(e.to_string()))?;
     Ok(sc)

@@ -258,6 +258,7 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
         s.push_str(&output::main_table(sr));
         s.push('\n');
     }
+    s.push_str(&output::study_table(&results));
     s.push_str(&format!("report: {}\n", out.join("report.html").display()));
     print(&s)
 }

@@ -321,3 +321,73 @@ pub fn simulate_files(sr: &ScenarioResult, svg: String) -> Vec<(String, Vec<u8>)
     files.push((format!("{}.svg", slug(&sr.scenario.name)), svg.into_bytes()));
     files
 }
+
+/// Short label of a scenario: its name up to the first ` (`.
+pub fn short_name(name: &str) -> &str {
+    name.split(" (").next().unwrap_or(name)
+}
+
+/// The study's main table: one row per structure, one column per scenario holding that
+/// scenario's headline metric. `None` unless every scenario has the same structures.
+pub fn study_rows(results: &[ScenarioResult]) -> Option<(Vec<String>, Vec<Vec<String>>)> {
+    let first = results.first()?;
+    let names: Vec<&str> = first
+        .structures
+        .iter()
+        .map(|r| r.run.structure.as_str())
+        .collect();
+    let same = results.iter().all(|r| {
+        r.structures.len() == names.len()
+            && r.structures
+                .iter()
+                .zip(&names)
+                .all(|(a, b)| a.run.structure == *b)
+    });
+    if !same {
+        return None;
+    }
+    let mut header = vec!["structure".to_string()];
+    header.extend(
+        results
+            .iter()
+            .map(|r| short_name(&r.scenario.name).to_string()),
+    );
+    let rows = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let mut row = vec![n.to_string()];
+            row.extend(
+                results
+                    .iter()
+                    .map(|r| cell(r.structures[i].metrics.get(&r.scenario.headline))),
+            );
+            row
+        })
+        .collect();
+    Some((header, rows))
+}
+
+/// Which metric each column of [`study_rows`] shows.
+pub fn study_legend(results: &[ScenarioResult]) -> String {
+    results
+        .iter()
+        .map(|r| format!("{}: {}", short_name(&r.scenario.name), r.scenario.headline))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The main table as text (empty if the scenarios do not share their structures).
+pub fn study_table(results: &[ScenarioResult]) -> String {
+    match study_rows(results) {
+        Some((h, rows)) => {
+            let hr: Vec<&str> = h.iter().map(String::as_str).collect();
+            format!(
+                "main table (headline metric per scenario; - = does not occur)\n{}columns: {}\n",
+                table(&hr, &rows),
+                study_legend(results)
+            )
+        }
+        None => String::new(),
+    }
+}

@@ -74,7 +74,7 @@ fn tick(v: f64, span: f64) -> String {
         return "0".into();
     }
     let a = v.abs();
-    if (1e-2..1e4).contains(&a) {
+    if (1e-3..1e4).contains(&a) {
         let d = (2 - a.log10().floor() as i32).max(0) as usize;
         format!("{v:.d$}")
     } else {
@@ -164,8 +164,8 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The zoom window: around the first reversal of the speed reference if there is one (a quarter
-/// of the way to the neighbouring reversals), else the steady-state window of the metrics.
+/// The zoom window: around the first reversal of the speed reference if there is one, else the
+/// first quarter of the steady-state window of the metrics.
 fn zoom_window(sr: &ScenarioResult) -> (f64, f64, String) {
     let sc = &sr.scenario;
     let tr = &sr.structures[0].run.trace;
@@ -193,24 +193,27 @@ fn zoom_window(sr: &ScenarioResult) -> (f64, f64, String) {
         }
     }
     if let Some(&tr0) = revs.first() {
+        // From just before the reversal to well after the end of the flat spot.
         let span = revs
             .get(1)
             .map_or(sc.duration - tr0, |t1| t1 - tr0)
             .min(tr0);
-        let a = (tr0 - 0.25 * span).max(0.0);
-        let b = (tr0 + 0.25 * span).min(sc.duration);
+        let a = (tr0 - 0.03 * span).max(0.0);
+        let b = (tr0 + 0.12 * span).min(sc.duration);
         return (
             a,
             b,
             format!("zoom: speed w around the first reversal (t = {tr0:.3} s)"),
         );
     }
+    // The first quarter of the steady-state window: a few stick-slip cycles, readable.
+    let b = sc.window_start + 0.25 * (sc.duration - sc.window_start);
     (
         sc.window_start,
-        sc.duration,
+        b,
         format!(
-            "zoom: speed w in the steady-state window (t >= {} s)",
-            sc.window_start
+            "zoom: speed w, start of the steady-state window ({} s to {} s)",
+            sc.window_start, b
         ),
     )
 }

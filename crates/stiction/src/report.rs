@@ -188,29 +188,15 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
          controller; B = A + acceleration-torque feedback Km with the named estimator; C = A + \
          disturbance observer. Metric definitions: see the README.</p>\n",
     );
-    let _ = writeln!(s, "<h2>Summary (IAE per scenario and structure)</h2>");
-    if let Some(first) = results.first() {
-        let mut h: Vec<String> = vec!["scenario".into()];
-        h.extend(first.structures.iter().map(|r| r.run.structure.clone()));
-        let same = results.iter().all(|r| {
-            r.structures.len() == first.structures.len()
-                && r.structures
-                    .iter()
-                    .zip(&first.structures)
-                    .all(|(a, b)| a.run.structure == b.run.structure)
-        });
-        if same {
-            let rows: Vec<Vec<String>> = results
-                .iter()
-                .map(|r| {
-                    let mut row = vec![r.scenario.name.clone()];
-                    row.extend(r.structures.iter().map(|x| cell(Some(x.metrics.iae))));
-                    row
-                })
-                .collect();
-            let hr: Vec<&str> = h.iter().map(String::as_str).collect();
-            s.push_str(&html_table(&hr, &rows));
-        }
+    if let Some((h, rows)) = crate::output::study_rows(results) {
+        let _ = writeln!(
+            s,
+            "<h2>Main table</h2>\n<p class=\"note\">One column per scenario with its headline \
+             metric ({}); - where it does not occur.</p>",
+            esc(&crate::output::study_legend(results))
+        );
+        let hr: Vec<&str> = h.iter().map(String::as_str).collect();
+        s.push_str(&html_table(&hr, &rows));
     }
     for (sr, svg) in results.iter().zip(svgs) {
         let sc = &sr.scenario;
