@@ -248,6 +248,7 @@ impl<F: Friction> Engine<F> {
         let mut pending = 0.0; // output waiting one sample when computation_delay is on
         for k in 0..=n {
             let t = k as f64 * dt;
+            hybrid.settle(&mut state, t);
             let mut am = state.a;
             if let Some(nd) = &normal {
                 am += nd.sample(&mut rng);

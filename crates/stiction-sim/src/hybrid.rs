@@ -123,6 +123,8 @@ pub struct Hybrid<'p, F: Friction> {
     /// `(mC, kv)` when the slip dynamics is linear (affine friction branch, no cogging) and has a
     /// closed-form solution.
     linear: Option<(f64, f64)>,
+    load_constant: bool,
+    load_linear: bool,
     inv_tei: f64,
     inv_tm: f64,
     inv_tb: f64,
@@ -161,6 +163,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 }
                 _ => None,
             },
+            load_constant: plant.load.is_piecewise_constant(),
+            load_linear: plant.load.is_piecewise_linear(),
             inv_tei: 1.0 / plant.tei,
             inv_tm: 1.0 / plant.tm,
             inv_tb: 1.0 / plant.tb,
@@ -241,7 +245,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     FrictionMode::Stuck => self.stuck(s, u, t, stop)?,
                     FrictionMode::Forward | FrictionMode::Backward | FrictionMode::Free => {
                         match self.linear {
-                            Some((mc, kv)) if self.plant.load.is_piecewise_constant() => {
+                            Some((mc, kv)) if self.load_constant => {
                                 self.slip_exact(s, u, t, stop, mc, kv)?
                             }
                             _ => self.slip(s, u, t, stop)?,
@@ -280,6 +284,17 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         Ok(())
     }
 
+    /// Resolves a switch exactly at `t`: a stuck state whose net torque already exceeds `mS` (after a
+    /// load step at `t`) breaks away now.
+    pub fn settle(&mut self, s: &mut PlantState, t: f64) {
+        if s.mode == FrictionMode::Stuck {
+            self.check_breakaway_now(s, t);
+            if s.mode != FrictionMode::Stuck {
+                self.last_event = Some((t, s.mode));
+            }
+        }
+    }
+
     fn check_breakaway_now(&self, s: &mut PlantState, t: f64) {
         let ms = self.breakaway.unwrap_or(0.0);
         let net = self.net(t, s.m1, s.a);
@@ -309,7 +324,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 return Ok(t);
             }
         }
-        let breakaway = if load.is_piecewise_constant() {
+        let breakaway = if self.load_constant {
             // m1 is monotone from m1_0 towards u: it leaves [L - mS, L + mS] through one level.
             let l = load.value(t) + cog;
             let target = if c < 0.0 { l + ms } else { l - ms };
@@ -339,7 +354,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             // within one piece.
             let mut cands = [0.0f64; 72];
             let mut n = 0;
-            if load.is_piecewise_linear() {
+            if self.load_linear {
                 let q = load.derivative(t + 0.5 * span);
                 // d/dtau net = -(c/Tei) e^{-tau/Tei} - q = 0
                 if c != 0.0 {

@@ -196,3 +196,36 @@ fn recorded_friction_and_acceleration_torque_are_consistent() {
     assert!(n_stuck > 5 && n_slip > 5, "stuck {n_stuck}, slip {n_slip}");
     let _ = max_abs(&tr.position);
 }
+
+#[test]
+fn a_load_step_exactly_at_a_sample_breaks_away_at_that_sample() {
+    let t_step = 100.0 * 1e-3;
+    let e = Engine::new(
+        Plant {
+            load: Signal::Step {
+                amplitude: -0.08,
+                start: t_step,
+            },
+            ..Plant::default()
+        },
+        FrictionModel::Karnopp(Karnopp::default()),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let mut c = Recorder {
+        seen: vec![],
+        torque: |_| 0.05,
+    };
+    let tr = e.run(&mut c, &Signal::Constant(0.0), 0.2).unwrap();
+    // before: |m1 - m2| = 0.05 < mS, stuck; at the step: 0.05 + 0.08 = 0.13 > mS
+    assert_eq!(tr.mode[99], FrictionMode::Stuck);
+    assert_eq!(tr.t[100], t_step);
+    assert_eq!(
+        tr.mode[100],
+        FrictionMode::Forward,
+        "the switch at kT is recorded at kT"
+    );
+    assert_eq!(tr.friction[100], Karnopp::default().coulomb);
+    assert_eq!(tr.position[100], 0.0);
+    assert!(tr.position[101] > 0.0);
+}
