@@ -94,3 +94,47 @@ proptest! {
             dke - (work - diss));
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+    /// Two independent integrators of the same hybrid system: the closed-form slip (affine friction,
+    /// no cogging) and DOPRI5 at rtol 1e-12 (forced by a zero-amplitude cogging), under random ZOH
+    /// torques, Coulomb/Karnopp parameters, loads and initial speeds. Tolerance 1e-9 of the speed and
+    /// position scales: the DOPRI5 local error at rtol 1e-12 accumulated over 40 intervals, plus event
+    /// times that agree to 1e-12 s.
+    #[test]
+    fn closed_form_and_runge_kutta_agree(
+        ms in 0.02f64..0.2,
+        ratio in 0.0f64..1.0,
+        kv in 0.0f64..0.05,
+        load in -0.05f64..0.05,
+        w0 in -0.05f64..0.05,
+        torques in prop::collection::vec(-0.4f64..0.4, 40),
+    ) {
+        let friction = Karnopp { breakaway: ms, coulomb: ms * ratio, viscous: kv };
+        let p1 = Plant { load: Signal::Constant(load), ..Plant::default() };
+        let p2 = Plant {
+            cogging: Some(stiction_sim::Cogging { amplitude: 0.0, periods_per_unit: 1.0, phase: 0.0 }),
+            ..p1.clone()
+        };
+        let tight = IntegratorConfig { rtol: 1e-12, atol: 1e-15, ..IntegratorConfig::default() };
+        let mut h1 = Hybrid::new(&p1, &friction, IntegratorConfig::default()).unwrap();
+        let mut h2 = Hybrid::new(&p2, &friction, tight).unwrap();
+        let init = InitialState { speed: w0, ..InitialState::default() };
+        let mut s1 = h1.initial_state(&init, 0.0);
+        let mut s2 = h2.initial_state(&init, 0.0);
+        let (mut da, mut dw, mut amax, mut wmax) = (0.0f64, 0.0f64, 1e-12f64, 1e-12f64);
+        for (k, &u) in torques.iter().enumerate() {
+            let (t0, t1) = (k as f64 * 1e-3, (k + 1) as f64 * 1e-3);
+            h1.advance(&mut s1, u, t0, t1).unwrap();
+            h2.advance(&mut s2, u, t0, t1).unwrap();
+            da = da.max((s1.a - s2.a).abs());
+            dw = dw.max((s1.w - s2.w).abs());
+            amax = amax.max(s1.a.abs());
+            wmax = wmax.max(s1.w.abs());
+            prop_assert!((s1.m1 - s2.m1).abs() <= 1e-12 * (1.0 + s1.m1.abs()));
+        }
+        prop_assert!(da <= 1e-9 * amax, "position differs by {da:e} (scale {amax:e})");
+        prop_assert!(dw <= 1e-9 * wmax, "speed differs by {dw:e} (scale {wmax:e})");
+    }
+}
