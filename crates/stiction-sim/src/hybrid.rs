@@ -766,7 +766,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     continue;
                 }
                 // err^(-1/4) without powf
-                let fac = (0.9 / err.sqrt().sqrt()).clamp(0.2, 6.0);
+                let fac = (0.9 / err.sqrt().sqrt()).clamp(0.2, 5.0);
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);
                     self.rejected += 1;
