@@ -262,10 +262,11 @@ impl Scenario {
         positive("drive.tei", self.plant.tei)?;
         positive("drive.sample_time", self.engine.sample_time)?;
         positive("drive.tm (used for design)", self.design_tm)?;
-        if self.duration / self.engine.sample_time > 1e7 {
+        // The trace holds ~20 columns per sample: 1e6 samples are ~160 MB.
+        if self.duration / self.engine.sample_time > 1e6 {
             return Err(ScenarioError::invalid(
                 "duration",
-                "at most 1e7 sampling times",
+                "at most 1e6 sampling times (drive.sample_time)",
                 self.duration,
             ));
         }
@@ -625,6 +626,46 @@ mod tests {
         let dup = s.structures[0].clone();
         s.structures.push(dup);
         assert!(s.validate().unwrap_err().to_string().contains("unique"));
+    }
+
+    /// Friction off, a unit position step: the engine driving the cascade through the adapter
+    /// reproduces, at every sample, the step response of the exact discrete closed loop that
+    /// stiction-design builds independently (ZOH plant matrices + the cascade's difference
+    /// equations), and the metrics' step figures agree with the design crate's own.
+    #[test]
+    fn frictionless_step_matches_the_exact_discrete_loop_of_the_design() {
+        let mut s = default_step(1.0);
+        s.friction = FrictionModel::None;
+        s.duration = 0.2;
+        s.window_start = 0.1;
+        for i in 0..s.structures.len() {
+            let run = s.run(i).unwrap();
+            let an = stiction_design::analyze(&run.design).unwrap();
+            let n = an.step.output.len().min(run.trace.len());
+            assert!(n >= 100);
+            let peak = an.step.output.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for k in 0..n {
+                // 1e-9 of the step: the integrator's tolerance (rtol 1e-9) against an exact
+                // matrix-exponential discretization.
+                assert!(
+                    (run.trace.position[k] - an.step.output[k]).abs() <= 1e-9 * peak,
+                    "{}: k = {k}: {} vs {}",
+                    run.structure,
+                    run.trace.position[k],
+                    an.step.output[k]
+                );
+            }
+            let m = s.metrics(&run.trace);
+            let os = m.overshoot_percent.unwrap();
+            // Same definition (percent above the final value 1) on the same samples, but the
+            // design's horizon is 20 Te: the peak lies inside both.
+            assert!(
+                (os - an.step.overshoot_percent).abs() < 1e-6,
+                "{os} vs {}",
+                an.step.overshoot_percent
+            );
+            assert_eq!(m.stick_phases, 0);
+        }
     }
 
     #[test]
