@@ -347,14 +347,16 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 None
             }
         } else {
-            // Candidate points splitting [0, span] into pieces where the excess is monotone: for an
-            // affine load the net torque (exponential + affine) has at most one extremum, found in
-            // closed form; for a curved load (sine, trapezoid) we subdivide (16 points per interval and
-            // at least 64 per sine period), which is exact unless the net torque pokes above mS and back
-            // within one piece.
+            // Candidate points splitting [0, span]. For an affine load the net torque (exponential +
+            // affine) has at most one extremum, found in closed form, so each piece is monotone and a
+            // crossing shows at its end. For a curved load (sine, trapezoid) the pieces (16 per
+            // interval, at least 64 per sine period) are searched with the curvature bound
+            // |net''| <= |m1_0 - u|/Tei^2 + max|m2''|: a piece whose ends are below mS by more than
+            // M2 width^2 / 8 cannot cross inside; others are halved, left first. Only an excursion
+            // above mS narrower than the event tolerance can be missed.
             let mut cands = [0.0f64; 72];
             let mut n = 0;
-            if self.load_linear {
+            let curvature = if self.load_linear {
                 let q = load.derivative(t + 0.5 * span);
                 // d/dtau net = -(c/Tei) e^{-tau/Tei} - q = 0
                 if c != 0.0 {
@@ -367,6 +369,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                         }
                     }
                 }
+                None
             } else {
                 let per = match load {
                     crate::Signal::Sine { frequency_hz, .. } => {
@@ -379,16 +382,28 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     cands[n] = span * i as f64 / m as f64;
                     n += 1;
                 }
-            }
+                Some(c.abs() / (tei * tei) + load.curvature_bound())
+            };
             cands[n] = span;
             n += 1;
+            let tol = self.cfg.event_tolerance;
             let mut lo = 0.0;
+            let mut e_lo = excess(0.0);
             let mut found = None;
+            let mut budget = 4096u32;
             for &cand in &cands[..n] {
-                if excess(cand) > 0.0 {
+                let e_c = excess(cand);
+                if let Some(m2) = curvature {
+                    if let Some(tau) =
+                        first_crossing(&excess, lo, cand, e_lo, e_c, m2, tol, &mut budget)
+                    {
+                        found = Some(tau);
+                        break;
+                    }
+                } else if e_c > 0.0 {
                     // bisection keeps excess(lo) <= 0 < excess(hi)
                     let mut hi = cand;
-                    while hi - lo > self.cfg.event_tolerance {
+                    while hi - lo > tol {
                         let mid = 0.5 * (lo + hi);
                         if mid <= lo || mid >= hi {
                             break;
@@ -403,6 +418,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     break;
                 }
                 lo = cand;
+                e_lo = e_c;
             }
             found
         };
@@ -872,6 +888,40 @@ fn next_h(mem: f64, h: f64, fac: f64) -> f64 {
     }
 }
 
+/// First `tau` in `(a, b]` where `excess(tau) > 0`, given `excess(a) <= 0`, for a function whose
+/// curvature is bounded by `m2`: a piece is cleared when both ends are below 0 by more than
+/// `m2 (b - a)^2 / 8` (the largest overshoot of such a function between two points), otherwise it is
+/// halved, left half first; a crossing is narrowed to `tol`. `budget` caps the evaluations (a
+/// tangential touch of mS would otherwise refine to `tol` everywhere along it); when exhausted the
+/// piece is judged by its end values.
+#[allow(clippy::too_many_arguments)]
+fn first_crossing(
+    excess: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    ea: f64,
+    eb: f64,
+    m2: f64,
+    tol: f64,
+    budget: &mut u32,
+) -> Option<f64> {
+    let w = b - a;
+    if ea.max(eb) + m2 * w * w / 8.0 <= 0.0 {
+        return None;
+    }
+    if w <= tol || *budget == 0 {
+        return if eb > 0.0 { Some(b) } else { None };
+    }
+    let m = 0.5 * (a + b);
+    if m <= a || m >= b {
+        return if eb > 0.0 { Some(b) } else { None };
+    }
+    *budget -= 1;
+    let em = excess(m);
+    first_crossing(excess, a, m, ea, em, m2, tol, budget)
+        .or_else(|| first_crossing(excess, m, b, em, eb, m2, tol, budget))
+}
+
 /// First root of `phi` in `(lo, hi]` with `phi(lo) >= 0 >= phi(hi)` (`phi(lo) = 0` allowed at a slip
 /// start), by Newton iteration safeguarded by bisection, until the bracket is narrower than `tol`.
 /// `f(tau)` returns `(phi, dphi/dtau, state)`. Returns the upper bracket end (where `phi <= 0`, the
@@ -925,6 +975,30 @@ fn bracketed_newton<Y: Copy>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn curvature_search_finds_a_narrow_excursion_between_grid_points() {
+        // g = 1e-6 - (M/2)(tau - 0.37)^2 with M = 1e4: above 0 only for |tau - 0.37| < sqrt(2e-10),
+        // invisible at the piece ends 0 and 1.
+        let m2: f64 = 1e4;
+        let root = 0.37 - (2e-6 / m2).sqrt();
+        let evals = std::cell::Cell::new(0u32);
+        let g = |tau: f64| {
+            evals.set(evals.get() + 1);
+            1e-6 - 0.5 * m2 * (tau - 0.37) * (tau - 0.37)
+        };
+        let mut budget = 4096;
+        let found = first_crossing(&g, 0.0, 1.0, g(0.0), g(1.0), m2, 1e-12, &mut budget).unwrap();
+        assert!(found >= root && found - root <= 1e-12, "{found} vs {root}");
+        // a bump that stays below 0 is cleared, without exhausting the budget
+        let h = |tau: f64| -1e-6 - 0.5 * m2 * (tau - 0.37) * (tau - 0.37);
+        let mut budget = 4096;
+        assert_eq!(
+            first_crossing(&h, 0.0, 1.0, h(0.0), h(1.0), m2, 1e-12, &mut budget),
+            None
+        );
+        assert!(budget > 3000, "used {} evaluations", 4096 - budget);
+    }
 
     #[test]
     fn structured_lugre_solve_matches_dense_elimination() {

@@ -318,6 +318,22 @@ impl Signal {
         }
     }
 
+    /// Upper bound of `|d^2/dt^2 value|` between breakpoints (0 for piecewise-affine signals).
+    pub fn curvature_bound(&self) -> f64 {
+        match self {
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                ..
+            } => {
+                let wf = core::f64::consts::TAU * frequency_hz;
+                amplitude.abs() * wf * wf
+            }
+            Signal::Trapezoid { acceleration, .. } => *acceleration,
+            _ => 0.0,
+        }
+    }
+
     /// True if the signal is affine between consecutive breakpoints (then the integrator can find
     /// the extremum of the net torque in stick analytically).
     pub fn is_piecewise_linear(&self) -> bool {
