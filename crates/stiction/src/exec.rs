@@ -104,13 +104,18 @@ pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure>
         pb.set_style(style);
     }
     let tty = std::io::stderr().is_terminal();
+    // The one-second delay can be shortened for tests (STICTION_PROGRESS_DELAY_MS).
+    let delay = std::env::var("STICTION_PROGRESS_DELAY_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map_or(Duration::from_secs(1), Duration::from_millis);
     let shown = AtomicBool::new(false);
     let start = Instant::now();
     let results: Vec<Result<StructureResult, Failure>> = jobs
         .par_iter()
         .map(|&(s, i)| {
             let r = one(&scenarios[s], i);
-            if tty && !shown.load(Ordering::Relaxed) && start.elapsed() > Duration::from_secs(1) {
+            if tty && !shown.load(Ordering::Relaxed) && start.elapsed() >= delay {
                 shown.store(true, Ordering::Relaxed);
                 pb.set_draw_target(ProgressDrawTarget::stderr());
             }

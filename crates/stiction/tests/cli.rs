@@ -547,3 +547,38 @@ fn help_has_examples() {
     assert!(stdout_ok(bin().arg("--help")).contains("Examples:"));
     assert!(stdout_ok(bin().args(["compare", "--help"])).contains("Example"));
 }
+
+/// The progress bar: on a terminal (a pseudo-terminal from `script`) it appears once the work has
+/// taken longer than the delay (shortened to 0 here by STICTION_PROGRESS_DELAY_MS); without a
+/// terminal it never does, whatever the delay. Skipped where `script` (util-linux) is missing.
+#[test]
+fn progress_bar_only_on_a_terminal() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    let o = bin()
+        .env("STICTION_PROGRESS_DELAY_MS", "0")
+        .arg("compare")
+        .arg(&f)
+        .arg("--out")
+        .arg(tmp.path().join("a"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(o.stderr.is_empty(), "no bar without a terminal");
+    let exe = env!("CARGO_BIN_EXE_stiction");
+    let cmdline = format!(
+        "STICTION_PROGRESS_DELAY_MS=0 {exe} compare {} --out {}",
+        f.display(),
+        tmp.path().join("b").display()
+    );
+    let Ok(o) = std::process::Command::new("script")
+        .args(["-qec", &cmdline, "/dev/null"])
+        .output()
+    else {
+        eprintln!("`script` not available: terminal case skipped");
+        return;
+    };
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("1/1 runs"), "{text}");
+}
