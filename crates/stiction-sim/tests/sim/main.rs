@@ -3,6 +3,7 @@
 mod cascade;
 mod common;
 mod convergence;
+mod design_loop;
 mod energy;
 mod engine;
 mod lugre;
