@@ -7,8 +7,8 @@
 
 use crate::common::*;
 use stiction_design::analysis::{
-    INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION,
-    OUTPUT_SPEED, OUTPUT_TORQUE, OUTPUT_TORQUE_REF,
+    INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION, OUTPUT_SPEED,
+    OUTPUT_TORQUE, OUTPUT_TORQUE_REF,
 };
 use stiction_design::{Drive, LoopMode, design_all};
 use stiction_sim::{
@@ -76,7 +76,11 @@ fn engine_equals_the_exact_discrete_state_space_for_every_default_design() {
             });
             let column = |i: usize| y.iter().map(|v| v[i]).collect::<Vec<f64>>();
             let mut pairs = vec![
-                ("torque_ref", column(OUTPUT_TORQUE_REF), trace.torque_ref.clone()),
+                (
+                    "torque_ref",
+                    column(OUTPUT_TORQUE_REF),
+                    trace.torque_ref.clone(),
+                ),
                 ("torque", column(OUTPUT_TORQUE), trace.torque.clone()),
                 ("speed", column(OUTPUT_SPEED), trace.speed.clone()),
                 (
