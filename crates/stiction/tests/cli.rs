@@ -204,8 +204,15 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
-    for d in [&a, &b] {
-        let out = bin().arg("compare").arg("--out").arg(d).output().unwrap();
+    for (d, threads) in [(&a, "2"), (&b, "1")] {
+        // Same bytes whatever the number of worker threads.
+        let out = bin()
+            .env("RAYON_NUM_THREADS", threads)
+            .arg("compare")
+            .arg("--out")
+            .arg(d)
+            .output()
+            .unwrap();
         assert!(out.status.success());
         // No progress bar when stderr is not a terminal.
         assert!(
@@ -443,6 +450,20 @@ fn impossible_design_is_explained() {
         "name = \"B\"\nkind = \"acceleration-feedback\"\nestimator = \"ideal\"\nte = 0.1",
     );
     assert_bad(&text, &["structure \"B\"", "design impossible", "< 0"]);
+}
+
+#[test]
+fn unstable_designed_loop_is_explained() {
+    // MODEL.md / issue 3: B with the simple difference (8) at Km = 1 is unstable as an exact
+    // sampled loop on the default drive (largest |z| about 1.19).
+    let text = GOOD.replace(
+        "name = \"A\"\nkind = \"standard\"",
+        "name = \"B diff\"\nkind = \"acceleration-feedback\"\nestimator = \"difference\"\nkm = 1.0",
+    );
+    assert_bad(
+        &text,
+        &["structure \"B diff\"", "unstable", "largest |z| = 1.19"],
+    );
 }
 
 #[test]
