@@ -3,8 +3,76 @@
 
 use std::fmt::Write as _;
 
+use stiction_sim::FrictionModel;
+use stiction_sim::scenario::Scenario;
+
 use crate::exec::ScenarioResult;
 use crate::output::{MAIN_COLUMNS, cell, main_rows, mode_name};
+
+/// The friction model in words with its parameters.
+pub fn friction_text(f: &FrictionModel) -> String {
+    match f {
+        FrictionModel::None => "none".into(),
+        FrictionModel::CoulombViscous(c) => {
+            format!("Coulomb + viscous, mC = {}, kv = {}", c.coulomb, c.viscous)
+        }
+        FrictionModel::Karnopp(k) => format!(
+            "Karnopp static + Coulomb + viscous, mS = {}, mC = {}, kv = {}",
+            k.breakaway, k.coulomb, k.viscous
+        ),
+        FrictionModel::Stribeck(c) => format!(
+            "Stribeck, mS = {}, mC = {}, kv = {}, wS = {}, exponent {}",
+            c.breakaway, c.coulomb, c.viscous, c.stribeck_speed, c.exponent
+        ),
+        FrictionModel::LuGre(l) => format!(
+            "LuGre, sigma0 = {}, sigma1 = {}, sigma2 = {}, mS = {}, mC = {}, wS = {}, exponent {}",
+            l.sigma0,
+            l.sigma1,
+            l.sigma2,
+            l.curve.breakaway,
+            l.curve.coulomb,
+            l.curve.stribeck_speed,
+            l.curve.exponent
+        ),
+    }
+}
+
+/// One line on the drive and the test.
+pub fn setup_text(sc: &Scenario) -> String {
+    let mut t = format!(
+        "{} mode, {} s; TM = {} s (design TM = {} s), TB = {} s, Tei = {} s, T = {} s",
+        mode_name(sc),
+        sc.duration,
+        sc.plant.tm,
+        sc.design_tm,
+        sc.plant.tb,
+        sc.plant.tei,
+        sc.engine.sample_time
+    );
+    if let Some(l) = sc.plant.torque_limit {
+        let _ = write!(t, ", torque limit {l}");
+    }
+    if let Some(q) = sc.engine.encoder_quantum {
+        let _ = write!(t, ", encoder quantum {}", crate::output::num(q));
+    }
+    if let Some(n) = sc.engine.noise {
+        let _ = write!(
+            t,
+            ", position noise {} (seed {})",
+            crate::output::num(n.std_dev),
+            n.seed
+        );
+    }
+    if let Some(c) = sc.plant.cogging {
+        let _ = write!(
+            t,
+            ", cogging {} x sin(2 pi {} a + {})",
+            c.amplitude, c.periods_per_unit, c.phase
+        );
+    }
+    let _ = write!(t, "; friction: {}.", friction_text(&sc.friction));
+    t
+}
 
 /// The scenario name marked as simulated (once).
 pub fn labelled(name: &str) -> String {
@@ -201,16 +269,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
     for (sr, svg) in results.iter().zip(svgs) {
         let sc = &sr.scenario;
         let _ = writeln!(s, "<h2>{}</h2>", esc(&labelled(&sc.name)));
-        let _ = writeln!(
-            s,
-            "<p class=\"note\">{} mode, {} s, TM = {} s (design TM = {} s), T = {} s, friction: {}.</p>",
-            mode_name(sc),
-            sc.duration,
-            sc.plant.tm,
-            sc.design_tm,
-            sc.engine.sample_time,
-            esc(&format!("{:?}", sc.friction))
-        );
+        let _ = writeln!(s, "<p class=\"note\">{}</p>", esc(&setup_text(sc)));
         if !sc.description.is_empty() {
             let _ = writeln!(s, "<p>{}</p>", esc(&sc.description));
         }
