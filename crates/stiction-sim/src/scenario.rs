@@ -333,6 +333,13 @@ impl Scenario {
                     value: format!("\"{}\"", s.name),
                 });
             }
+            if s.request.drive != self.design_drive() {
+                return Err(ScenarioError::Invalid {
+                    field: format!("structure[{}]", i + 1),
+                    constraint: "designed for the scenario's drive (design_tm, TB, Tei, T)".into(),
+                    value: format!("{:?}", s.request.drive),
+                });
+            }
             if s.request.mode != self.mode {
                 return Err(ScenarioError::Invalid {
                     field: format!("structure[{}]", i + 1),

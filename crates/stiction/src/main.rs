@@ -226,6 +226,19 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
             .map(|f| input::load(f))
             .collect::<Result<_, _>>()?
     };
+    for (i, a) in scenarios.iter().enumerate() {
+        if let Some(b) = scenarios[..i]
+            .iter()
+            .find(|b| slug(&b.name) == slug(&a.name))
+        {
+            return Err(Failure::Input(format!(
+                "scenarios \"{}\" and \"{}\" have the same file name {}.svg: give them distinct names",
+                b.name,
+                a.name,
+                slug(&a.name)
+            )));
+        }
+    }
     let results = run_all(scenarios)?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;

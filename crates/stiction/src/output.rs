@@ -272,10 +272,12 @@ pub fn write_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), Failu
             parent.display()
         )));
     }
-    let base = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+    let Some(base) = dir.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return Err(Failure::Input(format!(
+            "--out {} must name a directory (not `.` or `..`)",
+            dir.display()
+        )));
+    };
     let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
     let old = parent.join(format!(".{base}.old-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);

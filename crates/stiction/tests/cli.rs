@@ -603,3 +603,29 @@ fn progress_bar_only_on_a_terminal() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("1/1 runs"), "{text}");
 }
+
+#[test]
+fn compare_refuses_scenarios_with_the_same_file_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    let out = tmp.path().join("o");
+    let o = bin()
+        .arg("compare")
+        .arg(&f)
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("same file name"));
+    assert!(!out.exists());
+    let o = bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(".")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
