@@ -583,6 +583,45 @@ mod tests {
     }
 
     #[test]
+    fn position_mode_reversals_and_dynamic_stick_band() {
+        // Position reference a triangle: up for k < 50, down after: one reversal of the speed
+        // reference at k = 49 (the first negative forward difference). LuGre modes: stuck where
+        // |w| < stick_speed.
+        let n = 100;
+        let r: Vec<f64> = (0..=n)
+            .map(|k| if k < 50 { k as f64 } else { (100 - k) as f64 })
+            .collect();
+        let mut tr = trace(0.01, &r, &r, &[false; 101]);
+        tr.mode = vec![FrictionMode::Dynamic; n + 1];
+        tr.speed = (0..=n)
+            .map(|k| if (49..=58).contains(&k) { 1e-6 } else { 1.0 })
+            .collect();
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.5));
+        assert_eq!(m.reversals, 1);
+        // 10 samples below the band: 0.1 s flat spot, one stick phase
+        assert!((m.flat_spot_duration.unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(m.stick_phases, 1);
+        assert_eq!(m.reversal_peak_error, Some(0.0));
+        // a varying reference: no step figures, no speed ripple in position mode
+        assert_eq!(m.overshoot_percent, None);
+        assert_eq!(m.speed_ripple_rms, None);
+    }
+
+    #[test]
+    fn speed_mode_step_figures_use_the_speed() {
+        let r = [1.0; 5];
+        let mut tr = trace(0.1, &r, &[0.0; 5], &[false; 5]);
+        tr.speed = vec![0.0, 0.5, 1.2, 1.0, 1.0];
+        let m = compute(&tr, &cfg(LoopMode::Speed, 0.2));
+        assert!((m.overshoot_percent.unwrap() - 20.0).abs() < 1e-9);
+        // 10 % at k = 1, 90 % at k = 2
+        assert!((m.rise_time.unwrap() - 0.1).abs() < 1e-12);
+        // last outside 2 % is k = 2 (1.2): settled at k = 3, t0 = 0
+        assert!((m.settling_time.unwrap() - 0.3).abs() < 1e-12);
+        assert!((m.speed_ripple_pp.unwrap() - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
     fn field_names_match_fields() {
         let m = compute(
             &trace(0.1, &[0.0; 3], &[0.0; 3], &[false; 3]),

@@ -820,4 +820,106 @@ amplitude = 0.01
         assert_eq!(s.engine.encoder_quantum, Some(1.0 / 4096.0));
         assert_eq!(s.plant.torque_limit, Some(3.0));
     }
+
+    const BASE: &str = "name = \"x\"\nduration = 0.1\n[reference]\namplitude = 0.001\n";
+
+    fn err(extra: &str) -> String {
+        parse("f", &format!("{BASE}{extra}"), None).unwrap_err().0
+    }
+
+    #[test]
+    fn keys_that_do_not_apply_are_named() {
+        let st = |body: &str| format!("[[structure]]\nname = \"s\"\n{body}\n");
+        let cases = [
+            (
+                st("kind = \"standard\"\nkm = 0.5"),
+                "structure[1].km does not apply",
+            ),
+            (
+                st("kind = \"standard\"\nte = 0.01"),
+                "structure[1].te does not apply",
+            ),
+            (
+                st("kind = \"acceleration-feedback\"\nestimator = \"difference\"\ntf = 0.002"),
+                "structure[1].tf does not apply",
+            ),
+            (
+                st("kind = \"acceleration-feedback\"\nestimator = \"ideal\"\nte = 0.01\nkm = 0.5"),
+                "give either te or km",
+            ),
+            (
+                st("kind = \"acceleration-feedback\""),
+                "structure[1].estimator is required",
+            ),
+            (
+                st("kind = \"standard\"\nestimator = \"ideal\""),
+                "structure[1].estimator does not apply",
+            ),
+            (
+                st("kind = \"standard\"\nti = 0.001"),
+                "structure[1].kw is required",
+            ),
+            (
+                "[drive]\nseed = 3\n".to_string(),
+                "drive.seed does not apply",
+            ),
+            (
+                "[drive]\ninertia = 1.0\ntm = 0.1\n".to_string(),
+                "drive.tm does not apply to the physical-units form",
+            ),
+            (
+                "[drive]\ninertia = 1.0\nrated_torque = 1.0\n".to_string(),
+                "drive.rated_speed is required",
+            ),
+            (
+                "[friction]\nmodel = \"lugre\"\nviscous = 0.01\n".to_string(),
+                "sigma2",
+            ),
+            (
+                "[friction]\nmodel = \"coulomb\"\nstatic = 0.1\n".to_string(),
+                "friction.static does not apply",
+            ),
+            (
+                "[drive]\ntm_error = -1.5\n".to_string(),
+                "drive.tm_error must be > -1",
+            ),
+            (
+                "[metrics]\nheadline = \"iea\"\n".to_string(),
+                "did you mean \"iae\"",
+            ),
+            (
+                "[metrics]\nwindow_start = 0.5\n".to_string(),
+                "metrics.window_start must be >= 0 and < duration",
+            ),
+        ];
+        for (extra, want) in cases {
+            let e = err(&extra);
+            assert!(e.contains(want), "{extra:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_projects() {
+        let s = parse("f", BASE, None).unwrap();
+        assert_eq!((s.plant.tm, s.plant.tb, s.plant.tei), (0.1, 1.0, 0.5e-3));
+        assert_eq!(s.engine.sample_time, 1e-3);
+        assert_eq!(s.friction, FrictionModel::Karnopp(Karnopp::default()));
+        assert_eq!(s.structures.len(), 7);
+        assert_eq!(s.mode, LoopMode::Position);
+        assert_eq!(s.window_start, 0.05);
+        // 20 % model error: the design sees 1.2 TM, the plant keeps TM.
+        let s = parse(
+            "f",
+            &BASE.replace("[reference]", "[drive]\ntm_error = 0.2\n[reference]"),
+            None,
+        )
+        .unwrap();
+        assert!((s.design_tm - 0.12).abs() < 1e-15);
+        assert_eq!(s.plant.tm, 0.1);
+        assert!(
+            s.structures
+                .iter()
+                .all(|x| (x.request.drive.tm - 0.12).abs() < 1e-15)
+        );
+    }
 }
