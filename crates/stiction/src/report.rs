@@ -248,7 +248,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
          body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
          table{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}\
          th,td{border:1px solid #bbb;padding:3px 7px}td{text-align:right}\
-         thead th{background:#eee}.note{color:#555}svg{max-width:100%;height:auto}\
+         thead th{background:#eee}.note{color:#555}svg{max-width:100%;height:auto}details{overflow-x:auto}\
          </style></head><body>\n<h1>Friction compensation: comparison of structures A, B, C</h1>\n\
          <p class=\"note\">All results are <b>simulated</b> (stiction-sim: exact stick-slip, \
          sampled-data engine, the stiction-control cascade). Drives and friction parameters are \
@@ -280,6 +280,21 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
         s.push_str(&html_table(&h, &main_rows(sr)));
         let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
+        // Every metric, for the record (definitions in the README).
+        let mut h = vec!["structure"];
+        h.extend(stiction_sim::metrics::FIELD_NAMES);
+        let rows: Vec<Vec<String>> = sr
+            .structures
+            .iter()
+            .map(|r| {
+                let mut row = vec![r.run.structure.clone()];
+                row.extend(r.metrics.fields().iter().map(|(_, v)| cell(*v)));
+                row
+            })
+            .collect();
+        s.push_str("<details><summary>All metrics</summary>");
+        s.push_str(&html_table(&h, &rows));
+        s.push_str("</details>\n");
         // Inline the SVG without its XML prolog.
         let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
         s.push_str("<figure>");
