@@ -29,6 +29,11 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, DesignError> {
 /// Roots of `sum_i c[i] s^i` (ascending coefficients, leading one non-zero) as the eigenvalues of
 /// the companion matrix.
 pub fn roots(c: &[f64]) -> Result<Vec<Complex<f64>>, DesignError> {
+    if c.len() < 2 {
+        return Err(DesignError::Numerical(
+            "polynomial of degree < 1 has no roots",
+        ));
+    }
     let n = c.len() - 1;
     let lead = c[n];
     if lead == 0.0 || !lead.is_finite() {

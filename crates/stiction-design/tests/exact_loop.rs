@@ -13,23 +13,73 @@ fn request(mode: LoopMode, s: Structure) -> DesignRequest {
     DesignRequest::new(Drive::default(), mode, s)
 }
 
-/// Largest |z| of every default design (default drive), as printed by
-/// `cargo run --release --example defaults_table` and pasted into the README.
-const DEFAULT_MAX_Z: [(LoopMode, &str, f64); 14] = [
-    (LoopMode::Speed, "A", 0.75342),
-    (LoopMode::Speed, "B/ideal", 0.65600),
-    (LoopMode::Speed, "B/difference", 0.66862),
-    (LoopMode::Speed, "B/filtered-difference", 0.84519),
-    (LoopMode::Speed, "B/double-derivative", 0.84961),
-    (LoopMode::Speed, "B/observer", 0.65600),
-    (LoopMode::Speed, "C", 0.84991),
-    (LoopMode::Position, "A", 0.86243),
-    (LoopMode::Position, "B/ideal", 0.81399),
-    (LoopMode::Position, "B/difference", 0.81383),
-    (LoopMode::Position, "B/filtered-difference", 0.90506),
-    (LoopMode::Position, "B/double-derivative", 0.90956),
-    (LoopMode::Position, "B/observer", 0.81399),
-    (LoopMode::Position, "C", 0.90919),
+/// Every default design (default drive) as printed by
+/// `cargo run --release --example defaults_table` and pasted into the README: the filter constant
+/// chosen by the default rule (ms; 0 = none), `Km`, the largest |z| and the H2 noise gain.
+const DEFAULTS: [(LoopMode, &str, f64, f64, f64, f64); 14] = [
+    (LoopMode::Speed, "A", 0.0, 0.00, 0.75342, 5.4720e4),
+    (LoopMode::Speed, "B/ideal", 0.0, 0.60, 0.65600, 2.0164e5),
+    (
+        LoopMode::Speed,
+        "B/difference",
+        0.0,
+        0.30,
+        0.66862,
+        1.7498e5,
+    ),
+    (
+        LoopMode::Speed,
+        "B/filtered-difference",
+        1.0,
+        0.35,
+        0.84519,
+        1.0571e5,
+    ),
+    (
+        LoopMode::Speed,
+        "B/double-derivative",
+        1.0,
+        0.25,
+        0.84961,
+        8.8017e4,
+    ),
+    (LoopMode::Speed, "B/observer", 2.0, 0.60, 0.65600, 2.4637e5),
+    (LoopMode::Speed, "C", 7.0, 0.00, 0.84991, 7.5974e4),
+    (LoopMode::Position, "A", 0.0, 0.00, 0.86243, 5.4736e4),
+    (LoopMode::Position, "B/ideal", 0.0, 0.60, 0.81399, 2.0248e5),
+    (
+        LoopMode::Position,
+        "B/difference",
+        0.0,
+        0.30,
+        0.81383,
+        1.7472e5,
+    ),
+    (
+        LoopMode::Position,
+        "B/filtered-difference",
+        1.0,
+        0.35,
+        0.90506,
+        1.0566e5,
+    ),
+    (
+        LoopMode::Position,
+        "B/double-derivative",
+        1.0,
+        0.25,
+        0.90956,
+        8.7986e4,
+    ),
+    (
+        LoopMode::Position,
+        "B/observer",
+        2.0,
+        0.60,
+        0.81399,
+        2.4728e5,
+    ),
+    (LoopMode::Position, "C", 7.0, 0.00, 0.90919, 7.5950e4),
 ];
 
 #[test]
@@ -40,19 +90,39 @@ fn every_default_is_stable_and_matches_the_readme_table() {
             let d = design(&request(mode, s)).unwrap();
             assert!(d.accepted() && !d.forced);
             assert!(d.check.poles.iter().all(|p| p.norm() < 1.0));
-            let (_, _, want) = DEFAULT_MAX_Z
+            let &(_, _, filter_ms, km, max_z, noise) = DEFAULTS
                 .iter()
-                .find(|(m, name, _)| *m == mode && *name == s.name())
+                .find(|(m, name, ..)| *m == mode && *name == s.name())
                 .unwrap();
+            let name = s.name();
+            // The default rules pick filters on a grid of whole sampling times and Km on a
+            // 0.05 grid: the chosen values are exact grid points.
+            let f = d.filters;
+            let chosen = f.tf.or(f.tf1).or(f.tf2).or(f.teo).unwrap_or(0.0);
+            assert!(
+                (chosen * 1e3 - filter_ms).abs() < 1e-9,
+                "{mode:?} {name}: filter {chosen}"
+            );
+            assert!(
+                (d.tuning.km - km).abs() < 1e-9,
+                "{mode:?} {name}: km {}",
+                d.tuning.km
+            );
             // The README prints 5 decimals: half a unit of the last digit.
             assert!(
-                (d.check.max_pole_magnitude - want).abs() <= 5e-6,
-                "{mode:?} {}: {} vs {want}",
-                s.name(),
+                (d.check.max_pole_magnitude - max_z).abs() <= 5e-6,
+                "{mode:?} {name}: {} vs {max_z}",
                 d.check.max_pole_magnitude
             );
+            // The noise gain is printed with 5 significant digits: half a unit of the last one.
+            let a = analyze(&d).unwrap();
+            assert!(
+                (a.noise_gain - noise).abs() <= 0.5e-4 * noise,
+                "{mode:?} {name}: noise gain {} vs {noise}",
+                a.noise_gain
+            );
             // The default rule demands damping >= 0.4 of every significant pole.
-            assert!(d.check.least_damping >= 0.4, "{mode:?} {}", s.name());
+            assert!(d.check.least_damping >= 0.4, "{mode:?} {name}");
             n += 1;
         }
     }
@@ -520,5 +590,22 @@ fn observer_loop_poles_are_ideal_poles_plus_observer_poles() {
                 unmatched[0]
             );
         }
+    }
+}
+
+#[test]
+fn roots_refuses_degenerate_polynomials_and_solves_a_known_one() {
+    use stiction_design::linalg::roots;
+    assert!(roots(&[]).is_err());
+    assert!(roots(&[1.0]).is_err());
+    assert!(roots(&[1.0, 0.0]).is_err(), "zero leading coefficient");
+    // s^2 + 2 s + 5 = (s + 1 - 2j)(s + 1 + 2j)
+    let r = roots(&[5.0, 2.0, 1.0]).unwrap();
+    assert_eq!(r.len(), 2);
+    for z in r {
+        assert!(
+            (z.re + 1.0).abs() < 1e-12 && (z.im.abs() - 2.0).abs() < 1e-12,
+            "{z}"
+        );
     }
 }
