@@ -104,6 +104,11 @@ impl EngineConfig {
     }
 }
 
+/// Largest number of samples of one run (`n + 1 <= MAX_SAMPLES`): bounds the trace's memory
+/// (about 100 bytes per sample without channels, 1 GB at the limit) and keeps `n + 1` far from
+/// overflow for any finite duration.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 /// Per-sample record of a run (columns of equal length `n + 1`, sample `k` at `t = kT`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trace {
@@ -219,8 +224,9 @@ impl<F: Friction> Engine<F> {
 
     /// Runs `controller` against `reference` over `[0, duration]`: samples `k = 0..=n` with
     /// `n = ceil(duration / T)` (a duration within 1e-9 T of a multiple of T counts as that multiple).
-    /// Stops with an error naming the time if an output or a state becomes non-finite; nothing
-    /// non-finite is recorded.
+    /// At most [`MAX_SAMPLES`] samples (`duration <= (MAX_SAMPLES - 1) T`), else a [`ParamError`]
+    /// naming `run.duration`. Stops with an error naming the time if an output or a state becomes
+    /// non-finite; nothing non-finite is recorded.
     pub fn run<C: Controller + ?Sized>(
         &self,
         controller: &mut C,
@@ -230,7 +236,18 @@ impl<F: Friction> Engine<F> {
         positive("run.duration", duration)?;
         reference.validate("run.reference")?;
         let dt = self.config.sample_time;
-        let n = (duration / dt - 1e-9).ceil().max(0.0) as usize;
+        // Bound the sample count in f64 before the cast (a cast saturates, `n + 1` would overflow
+        // and a huge `with_capacity` aborts).
+        let intervals = (duration / dt - 1e-9).ceil().max(0.0);
+        if intervals >= MAX_SAMPLES as f64 {
+            return Err(ParamError::new(
+                "run.duration",
+                "<= (10^7 - 1) engine.sample_time (at most 10^7 samples)",
+                duration,
+            )
+            .into());
+        }
+        let n = intervals as usize;
         let names = controller.channels().to_vec();
         let nc = names.len();
         let mut trace = Trace::with_capacity(n + 1, &names, dt);

@@ -14,7 +14,7 @@ pub mod scenario;
 pub mod signal;
 
 pub use cascade::CascadeController;
-pub use engine::{Controller, Engine, EngineConfig, Measurement, Noise, Trace};
+pub use engine::{Controller, Engine, EngineConfig, MAX_SAMPLES, Measurement, Noise, Trace};
 pub use error::{ParamError, SimError};
 pub use friction::{CoulombViscous, Friction, FrictionModel, Karnopp, LuGre, NoFriction, Stribeck};
 pub use hybrid::{FrictionMode, Hybrid, IntegratorConfig, PlantState};

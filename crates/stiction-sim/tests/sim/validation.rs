@@ -372,3 +372,51 @@ fn a_diverging_plant_state_is_an_error_not_a_recorded_nan() {
         other => panic!("expected a non-finite error, got {other:?}"),
     }
 }
+
+#[test]
+fn run_duration_is_bounded_by_the_sample_count() {
+    // n = ceil(duration / T) intervals, n + 1 samples; at most MAX_SAMPLES = 10^7 samples. Before the
+    // bound, 1e300 s saturated the cast, `n + 1` overflowed (panic) or `with_capacity` aborted.
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::default(),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(stiction_sim::MAX_SAMPLES, 10_000_000);
+    let mut c = OpenLoop(|_| 0.0);
+    let t = EngineConfig::default().sample_time;
+    for duration in [1e300, f64::MAX, 1e7 * t, 2e4] {
+        match e.run(&mut c, &Signal::Constant(0.0), duration) {
+            Err(SimError::Param(p)) => {
+                assert_eq!(p.param, "run.duration");
+                assert_eq!(p.value, duration);
+                assert_eq!(
+                    p.to_string(),
+                    format!(
+                        "run.duration must be <= (10^7 - 1) engine.sample_time (at most 10^7 \
+                         samples), got {duration}"
+                    )
+                );
+            }
+            other => panic!("duration {duration}: {other:?}"),
+        }
+    }
+    // A tiny sampling time reaches the bound with an ordinary duration (duration / T = inf or huge).
+    let tiny = Engine::new(
+        Plant::default(),
+        FrictionModel::default(),
+        EngineConfig {
+            sample_time: 1e-300,
+            ..EngineConfig::default()
+        },
+    )
+    .unwrap();
+    assert!(matches!(
+        tiny.run(&mut c, &Signal::Constant(0.0), 1.0),
+        Err(SimError::Param(p)) if p.param == "run.duration"
+    ));
+    // Ordinary runs are unaffected.
+    let ok = e.run(&mut c, &Signal::Constant(0.0), 1000.0 * t).unwrap();
+    assert_eq!(ok.len(), 1001);
+}
