@@ -289,7 +289,9 @@ impl Friction for Stribeck {
 /// displacement `TB a = z = m / sigma0`. No stick mode.
 ///
 /// Ranges: `sigma0 > 0`, `sigma1 >= 0`, `sigma2 >= 0`, Stribeck parameters as in [`Stribeck`]
-/// (`breakaway > 0` since `g > 0` is required). Defaults (the project's): the default
+/// with `coulomb > 0`: `dz/dt` divides by `g(w)`, which tends to `mC` as `|w|` grows (and
+/// [`Stribeck::level`] returns exactly `mC` beyond its cutoff), so `g > 0` for every `w` needs
+/// `mC > 0`; `breakaway > 0` alone is not enough. Defaults (the project's): the default
 /// [`Stribeck`] curve, `sigma0 = 1e5` per-unit torque per unit of `z`, `sigma1 = 200 =
 /// 2 sqrt(sigma0 TM)` for `TM = 0.1 s` (critically damps the pre-sliding oscillation of the default
 /// inertia), `sigma2 = kv = 0.01`.
@@ -341,7 +343,8 @@ impl Friction for LuGre {
             "friction.lugre.stribeck_speed",
             "friction.lugre.exponent",
         ])?;
-        positive("friction.lugre.breakaway", self.curve.breakaway)?;
+        // g(w) >= mC, and g = mC exactly at large |w|: the bristle rate divides by it.
+        positive("friction.lugre.coulomb", self.curve.coulomb)?;
         Ok(())
     }
     fn breakaway(&self) -> Option<f64> {

@@ -214,8 +214,25 @@ fn friction_parameters_are_validated() {
             }
             .into()
         ),
-        ("friction.lugre.breakaway", "> 0")
+        ("friction.lugre.coulomb", "> 0")
     );
+    // mS > 0 but mC = 0: g(w) -> 0 while sliding, the bristle rate would divide by zero. This
+    // passed validation before (only mS > 0 was required) and the run divided by 0 in the RHS.
+    let zero_coulomb = LuGre {
+        curve: Stribeck { coulomb: 0.0, ..s },
+        ..l
+    };
+    assert_eq!(
+        friction_err(zero_coulomb.into()),
+        ("friction.lugre.coulomb", "> 0")
+    );
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::LuGre(zero_coulomb),
+        EngineConfig::default(),
+    )
+    .unwrap_err();
+    assert_eq!(e.to_string(), "friction.lugre.coulomb must be > 0, got 0");
 }
 
 fn config_err(c: EngineConfig) -> (&'static str, &'static str) {
