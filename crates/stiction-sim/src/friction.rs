@@ -475,6 +475,47 @@ mod tests {
     }
 
     #[test]
+    fn stribeck_curve_at_one_and_two_stribeck_speeds() {
+        // Closed form f(w) = sign(w) (mC + (mS - mC) exp(-(|w|/wS)^d)) + kv w, written out here:
+        // at w = wS the hump is (mS - mC)/e for every d; at w = 2 wS it is (mS - mC) exp(-2^d), which
+        // tells d = 2 (the x*x fast path) from d = 1.5 (powf). The literals were computed separately
+        // (Python, float64) from the same formula. Tolerance 2 ulp-scale (1e-16 absolute on values
+        // ~0.08): the implementation evaluates the same expression up to rounding order.
+        let (ms, mc, kv, ws) = (0.1, 0.07, 0.01, 0.001);
+        let closed = |w: f64, d: f64| {
+            w.signum() * (mc + (ms - mc) * (-(w.abs() / ws).powf(d)).exp()) + kv * w
+        };
+        let e = core::f64::consts::E;
+        for (d, at_2ws) in [(2.0, 0.07056946916666204), (1.5, 0.0717931723968587)] {
+            let s = Stribeck {
+                breakaway: ms,
+                coulomb: mc,
+                viscous: kv,
+                stribeck_speed: ws,
+                exponent: d,
+            };
+            for sign in [1.0, -1.0] {
+                let (w1, w2) = (sign * ws, sign * 2.0 * ws);
+                let hand_1 = sign * (mc + (ms - mc) / e + kv * ws);
+                assert!((hand_1 - sign * 0.08104638323514328).abs() <= 1e-16);
+                assert!((closed(w2, d) - sign * at_2ws).abs() <= 1e-16, "d={d}");
+                for (w, want) in [(w1, hand_1), (w2, closed(w2, d))] {
+                    let got = s.slip(w, sign);
+                    assert!((got - want).abs() <= 1e-16, "d={d} w={w}: {got} vs {want}");
+                    assert_eq!(s.steady_state(w), got);
+                    // the level g(w) is even in w and excludes the viscous part
+                    let g = s.level(w);
+                    assert!(
+                        (g - (sign * want - kv * w.abs())).abs() <= 1e-16,
+                        "d={d} w={w}"
+                    );
+                    assert!((s.level_and_derivative(w).0 - g).abs() <= 1e-16);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn validation_names_parameter_and_constraint() {
         let e = Karnopp {
             breakaway: 0.05,
