@@ -231,3 +231,207 @@ fn coulomb_viscous_coast_down_stops_at_analytic_time() {
     coast(0.07, 0.01, 0.3, false);
     coast(0.07, 0.01, 0.3, true);
 }
+
+/// Backward slide of the default Karnopp drive (mS 0.1, mC 0.07, kv 0.01) from `w0 < 0` with the motor
+/// torque held at `m1 = u` (initial `m1 = u`, so the current-loop lag stays constant) and no load.
+/// On the backward branch `mf = -mC + kv w`, so `TM w' = m1 + mC - kv w`:
+/// `w(t) = wi + (w0 - wi) exp(-kv t/TM)` with `wi = (m1 + mC)/kv`, zero at
+/// `t0 = (TM/kv) ln(1 - w0/wi)`, `TB a(t) = wi t + (w0 - wi)(TM/kv)(1 - exp(-kv t/TM))`.
+/// At `t0` the net torque is `m1`: stuck for good if `|m1| <= mS`, else slip forward on
+/// `TM w' = m1 - mC - kv w`, `w = ((m1 - mC)/kv)(1 - exp(-kv (t - t0)/TM))`.
+/// `runge_kutta`: zero-amplitude cogging forces the DOPRI5 path (else the closed-form slip).
+fn reach_zero_speed(m1: f64, runge_kutta: bool) {
+    let w0 = -0.05;
+    let plant = Plant {
+        cogging: runge_kutta.then_some(stiction_sim::Cogging {
+            amplitude: 0.0,
+            periods_per_unit: 1.0,
+            phase: 0.0,
+        }),
+        ..Plant::default()
+    };
+    let friction = Karnopp::default();
+    let (ms, mc, kv, tm) = (0.1, 0.07, 0.01, plant.tm);
+    assert_eq!(
+        (friction.breakaway, friction.coulomb, friction.viscous),
+        (ms, mc, kv)
+    );
+    let wi = (m1 + mc) / kv;
+    let t0 = tm / kv * (-w0 / wi).ln_1p();
+    let w_slide = |t: f64| wi + (w0 - wi) * (-kv * t / tm).exp();
+    let a_at_t0 = (wi * t0 + (w0 - wi) * tm / kv * (-(-kv * t0 / tm).exp_m1())) / plant.tb;
+    let wf = (m1 - mc) / kv;
+    let w_after = |t: f64| wf * -(-kv * (t - t0) / tm).exp_m1();
+    let sticks = m1.abs() <= ms;
+    let init = InitialState {
+        torque: m1,
+        speed: w0,
+        ..InitialState::default()
+    };
+
+    // low level: the event where w reaches 0 and the mode entered there
+    let mut h = Hybrid::new(&plant, &friction, IntegratorConfig::default()).unwrap();
+    let mut s = h.initial_state(&init, 0.0);
+    assert_eq!(s.mode, FrictionMode::Backward);
+    let mut k = 0;
+    while h.last_event().is_none() {
+        h.advance(&mut s, m1, k as f64 * T, (k + 1) as f64 * T)
+            .unwrap();
+        k += 1;
+    }
+    let (te, mode) = h.last_event().unwrap();
+    // event tolerance 1e-12 s (measured 5e-13 s on both paths: the bracket's upper end); the
+    // integrated speed's own error (DOPRI5, rtol 1e-8 on a slow exponential) is far below it
+    assert!(
+        (te - t0).abs() <= 1e-12,
+        "w = 0 at {te} vs analytic {t0} (diff {:e})",
+        te - t0
+    );
+    assert_eq!(
+        mode,
+        if sticks {
+            FrictionMode::Stuck
+        } else {
+            FrictionMode::Forward
+        }
+    );
+
+    // engine: the exact speed before t0; after it exactly 0 and stuck with a constant position, or
+    // forward slip along the exact solution
+    let cfg = EngineConfig {
+        initial: init,
+        ..EngineConfig::default()
+    };
+    let engine = Engine::new(plant.clone(), friction, cfg).unwrap();
+    let tr = engine
+        .run(&mut OpenLoop(|_| m1), &Signal::Constant(0.0), 3.0 * t0)
+        .unwrap();
+    for k in 0..tr.len() {
+        let t = tr.t[k];
+        assert_eq!(tr.torque[k], m1, "the lag must stay at m1 = u");
+        if t < t0 {
+            // 1e-10 relative to |w0|: rtol 1e-8 per step on a slow, smooth solution (measured
+            // <= 7e-14 on both paths)
+            assert!(
+                (tr.speed[k] - w_slide(t)).abs() <= 1e-10 * w0.abs(),
+                "t={t}"
+            );
+            assert_eq!(tr.mode[k], FrictionMode::Backward);
+        } else if sticks {
+            assert_eq!(tr.speed[k], 0.0, "t={t}");
+            assert_eq!(tr.mode[k], FrictionMode::Stuck);
+            assert_eq!(tr.friction[k], m1, "friction balances the net torque");
+            assert_eq!(tr.position[k], tr.position[tr.len() - 1], "crept at t={t}");
+        } else {
+            assert_eq!(tr.mode[k], FrictionMode::Forward, "t={t}");
+            assert!(tr.speed[k] > 0.0, "t={t}");
+            // measured <= 5e-12 relative: the located event lies up to 5e-13 s after t0 (the
+            // upper end of its 1e-12 s bracket), shifting the forward solution by that much
+            assert!(
+                (tr.speed[k] - w_after(t)).abs() <= 1e-10 * w0.abs(),
+                "t={t}: {} vs {}",
+                tr.speed[k],
+                w_after(t)
+            );
+        }
+    }
+    if sticks {
+        let a = tr.position[tr.len() - 1];
+        // 1e-10 relative: the stopping distance integrates the speed error above
+        assert!(
+            (a - a_at_t0).abs() <= 1e-10 * a_at_t0.abs(),
+            "{a} vs {a_at_t0}"
+        );
+    }
+}
+
+#[test]
+fn slide_into_zero_speed_sticks_when_the_held_torque_is_below_breakaway() {
+    // mC < 0.085 < mS: w reaches 0 at the analytic time and the shaft stays stuck for good
+    reach_zero_speed(0.085, false);
+    reach_zero_speed(0.085, true);
+}
+
+#[test]
+fn slide_into_zero_speed_reverses_when_the_held_torque_exceeds_breakaway() {
+    // 0.12 > mS: no stick at w = 0, the shaft continues forward
+    reach_zero_speed(0.12, false);
+    reach_zero_speed(0.12, true);
+}
+
+/// Stuck at `a0` where the cogging torque `m_cog(a0) = A sin(2 pi p a0 + phi)` is not zero: under a
+/// constant reference `u` from `m1(0) = 0`, `m1 = u (1 - exp(-t/Tei))` and the net torque is
+/// `m1 - m_cog(a0)`; breakaway where `|m1 - m_cog(a0)| = mS`, i.e. at
+/// `t = -Tei ln(1 - (m_cog(a0) + sign(u) mS)/u)`: different times for the two signs of `u`.
+#[test]
+fn breakaway_against_cogging_at_the_stuck_position() {
+    let (amp, p, phi, a0) = (0.03, 4.0, 0.3, 0.1);
+    let cog = |a: f64| amp * (std::f64::consts::TAU * p * a + phi).sin();
+    let cog0 = cog(a0);
+    assert!(
+        cog0.abs() > 0.009,
+        "cogging at a0 too small to be a test: {cog0}"
+    );
+    let plant = Plant {
+        cogging: Some(stiction_sim::Cogging {
+            amplitude: amp,
+            periods_per_unit: p,
+            phase: phi,
+        }),
+        ..Plant::default()
+    };
+    let friction = Karnopp::default();
+    let ms = friction.breakaway;
+    let init = InitialState {
+        position: a0,
+        ..InitialState::default()
+    };
+    for u in [0.2f64, -0.2] {
+        let t_break = -plant.tei * (-(cog0 + u.signum() * ms) / u).ln_1p();
+        assert!(t_break > 0.0 && t_break < T);
+        let mut h = Hybrid::new(&plant, &friction, IntegratorConfig::default()).unwrap();
+        let mut s = h.initial_state(&init, 0.0);
+        assert_eq!(s.mode, FrictionMode::Stuck);
+        h.advance(&mut s, u, 0.0, T).unwrap();
+        let (te, mode) = h.last_event().expect("no breakaway in the first interval");
+        // event tolerance 1e-12 s (closed-form stick solution, constant load + cogging)
+        assert!(
+            (te - t_break).abs() <= 1e-12,
+            "u={u}: breakaway at {te} vs analytic {t_break} (diff {:e})",
+            te - t_break
+        );
+        assert_eq!(
+            mode,
+            if u > 0.0 {
+                FrictionMode::Forward
+            } else {
+                FrictionMode::Backward
+            }
+        );
+        // the recorded cogging is the hand formula at the true position; before breakaway the
+        // friction balances m1 - m_cog(a0)
+        let cfg = EngineConfig {
+            initial: init,
+            ..EngineConfig::default()
+        };
+        let engine = Engine::new(plant.clone(), friction, cfg).unwrap();
+        let tr = engine
+            .run(&mut OpenLoop(move |_| u), &Signal::Constant(0.0), 0.05)
+            .unwrap();
+        assert_eq!(tr.mode[0], FrictionMode::Stuck);
+        assert_eq!(tr.position[0], a0);
+        assert_eq!(tr.friction[0], -cog0);
+        let mut moved = false;
+        for k in 0..tr.len() {
+            // 1e-15 absolute: the same expression, evaluated in a different rounding order at most
+            assert!(
+                (tr.cogging[k] - cog(tr.position[k])).abs() <= 1e-15,
+                "k={k}: {} vs {}",
+                tr.cogging[k],
+                cog(tr.position[k])
+            );
+            moved |= (tr.position[k] - a0).abs() > 1e-3;
+        }
+        assert!(moved, "the shaft must slide far enough to vary the cogging");
+    }
+}
