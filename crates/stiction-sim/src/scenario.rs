@@ -451,6 +451,8 @@ fn validate_friction(f: &FrictionModel) -> Result<(), ScenarioError> {
         FrictionModel::LuGre(l) => {
             levels(l.curve.breakaway, l.curve.coulomb, l.sigma2)?;
             positive("friction.static", l.curve.breakaway)?;
+            // g(w) -> mC divides the bristle rate: LuGre needs mC > 0.
+            positive("friction.coulomb", l.curve.coulomb)?;
             positive("friction.stribeck_speed", l.curve.stribeck_speed)?;
             positive("friction.exponent", l.curve.exponent)?;
             positive("friction.sigma0", l.sigma0)?;

@@ -876,6 +876,10 @@ amplitude = 0.01
                 "sigma2",
             ),
             (
+                "[friction]\nmodel = \"lugre\"\ncoulomb = 0.0\n".to_string(),
+                "friction.coulomb must be > 0, got 0",
+            ),
+            (
                 "[friction]\nmodel = \"coulomb\"\nstatic = 0.1\n".to_string(),
                 "friction.static does not apply",
             ),
