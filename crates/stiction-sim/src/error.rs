@@ -4,24 +4,56 @@ use thiserror::Error;
 
 /// A parameter that violates its constraint, found once at construction.
 ///
-/// `Display` reads like `plant.tm must be > 0, got -1`.
+/// `Display` reads like `plant.tm must be > 0, got -1`, or with a field of a compound parameter
+/// (a signal) `plant.load.max_speed must be > 0, got 0`: `<param>[.<field>] must be <constraint>,
+/// got <value>`.
 #[derive(Clone, Copy, Debug, PartialEq, Error)]
-#[error("{param} must be {constraint}, got {value}")]
 pub struct ParamError {
-    /// Dotted parameter name, e.g. `plant.tm`, `friction.karnopp.coulomb`.
+    /// Dotted parameter name, e.g. `plant.tm`, `friction.karnopp.coulomb`; for a compound parameter
+    /// (a [`crate::Signal`]) its name, e.g. `plant.load`, with the offending part in `field`.
     pub param: &'static str,
+    /// The field of a compound parameter, e.g. `max_speed` of a trapezoid signal; `None` for a plain
+    /// parameter. [`ParamError::name`] joins both.
+    pub field: Option<&'static str>,
     /// The constraint in words, e.g. `> 0`, `finite`, `<= friction.stribeck.breakaway`.
     pub constraint: &'static str,
     /// The offending value.
     pub value: f64,
 }
 
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.field {
+            Some(field) => write!(f, "{}.{field}", self.param)?,
+            None => f.write_str(self.param)?,
+        }
+        write!(f, " must be {}, got {}", self.constraint, self.value)
+    }
+}
+
 impl ParamError {
     pub(crate) fn new(param: &'static str, constraint: &'static str, value: f64) -> Self {
         Self {
             param,
+            field: None,
             constraint,
             value,
+        }
+    }
+
+    /// The full dotted name, `param` or `param.field`, e.g. `plant.load.max_speed`.
+    pub fn name(&self) -> String {
+        match self.field {
+            Some(field) => format!("{}.{field}", self.param),
+            None => self.param.to_string(),
+        }
+    }
+
+    /// The same error located at `field` of the compound parameter `param`.
+    pub(crate) fn at(self, field: &'static str) -> Self {
+        Self {
+            field: Some(field),
+            ..self
         }
     }
 }

@@ -90,19 +90,23 @@ fn trapezoid_phases(distance: f64, max_speed: f64, acceleration: f64) -> (f64, f
 }
 
 impl Signal {
-    /// Checks every parameter once (finite values, positive rates, increasing table times).
+    /// Checks every parameter once (finite values, positive rates, increasing table times). An
+    /// error names the signal (`name`, e.g. `plant.load`) and the offending field in
+    /// [`ParamError::field`]: `plant.load.max_speed must be > 0, got 0`.
     pub fn validate(&self, name: &'static str) -> Result<(), ParamError> {
+        let finite = |field: &'static str, v: f64| finite(name, v).map_err(|e| e.at(field));
+        let positive = |field: &'static str, v: f64| positive(name, v).map_err(|e| e.at(field));
         match self {
             Signal::Constant(v) => {
-                finite(name, *v)?;
+                finite("value", *v)?;
             }
             Signal::Step { amplitude, start } => {
-                finite(name, *amplitude)?;
-                finite(name, *start)?;
+                finite("amplitude", *amplitude)?;
+                finite("start", *start)?;
             }
             Signal::Ramp { slope, start } => {
-                finite(name, *slope)?;
-                finite(name, *start)?;
+                finite("slope", *slope)?;
+                finite("start", *start)?;
             }
             Signal::Sine {
                 amplitude,
@@ -110,10 +114,10 @@ impl Signal {
                 phase,
                 offset,
             } => {
-                finite(name, *amplitude)?;
-                non_negative(name, *frequency_hz)?;
-                finite(name, *phase)?;
-                finite(name, *offset)?;
+                finite("amplitude", *amplitude)?;
+                non_negative(name, *frequency_hz).map_err(|e| e.at("frequency_hz"))?;
+                finite("phase", *phase)?;
+                finite("offset", *offset)?;
             }
             Signal::Trapezoid {
                 distance,
@@ -127,24 +131,20 @@ impl Signal {
                 acceleration,
                 start,
             } => {
-                finite(name, *distance)?;
-                positive(name, *max_speed)?;
-                positive(name, *acceleration)?;
-                finite(name, *start)?;
+                finite("distance", *distance)?;
+                positive("max_speed", *max_speed)?;
+                positive("acceleration", *acceleration)?;
+                finite("start", *start)?;
             }
             Signal::Table(points) => {
                 if points.is_empty() {
                     return Err(ParamError::new(name, "a non-empty table", 0.0));
                 }
                 for (i, &(t, v)) in points.iter().enumerate() {
-                    finite(name, t)?;
-                    finite(name, v)?;
+                    finite("time", t)?;
+                    finite("value", v)?;
                     if i > 0 && t <= points[i - 1].0 {
-                        return Err(ParamError::new(
-                            name,
-                            "a table with strictly increasing times",
-                            t,
-                        ));
+                        return Err(ParamError::new(name, "strictly increasing", t).at("time"));
                     }
                 }
             }
@@ -443,8 +443,11 @@ mod tests {
         assert_eq!(s.next_breakpoint(3.0), None);
         let bad = Signal::Table(vec![(0.0, 0.0), (0.0, 1.0)]);
         let e = bad.validate("load").unwrap_err();
-        assert_eq!(e.param, "load");
-        assert!(e.to_string().contains("strictly increasing"));
+        assert_eq!((e.param, e.field), ("load", Some("time")));
+        assert_eq!(
+            e.to_string(),
+            "load.time must be strictly increasing, got 0"
+        );
     }
 
     #[test]

@@ -74,43 +74,82 @@ fn plant_parameters_are_validated() {
             (name, "finite")
         );
     }
+    // A signal's error names the signal and the field (before: only `plant.load`).
+    let load_err = |load: Signal| {
+        let e = Engine::new(
+            Plant { load, ..d() },
+            FrictionModel::None,
+            EngineConfig::default(),
+        )
+        .unwrap_err();
+        assert_eq!(e.param, "plant.load");
+        assert_eq!(
+            e.to_string(),
+            format!("{} must be {}, got {}", e.name(), e.constraint, e.value)
+        );
+        e.to_string()
+    };
     assert_eq!(
-        plant_err(Plant {
-            load: Signal::Table(vec![(0.0, 1.0), (-1.0, 2.0)]),
-            ..d()
-        }),
-        ("plant.load", "a table with strictly increasing times")
+        load_err(Signal::Table(vec![(0.0, 1.0), (-1.0, 2.0)])),
+        "plant.load.time must be strictly increasing, got -1"
     );
     assert_eq!(
-        plant_err(Plant {
-            load: Signal::Table(vec![]),
-            ..d()
-        }),
-        ("plant.load", "a non-empty table")
+        load_err(Signal::Table(vec![(0.0, 1.0), (1.0, f64::NAN)])),
+        "plant.load.value must be finite, got NaN"
     );
     assert_eq!(
-        plant_err(Plant {
-            load: Signal::Sine {
-                amplitude: 1.0,
-                frequency_hz: -1.0,
-                phase: 0.0,
-                offset: 0.0
-            },
-            ..d()
-        }),
-        ("plant.load", ">= 0")
+        load_err(Signal::Table(vec![])),
+        "plant.load must be a non-empty table, got 0"
     );
     assert_eq!(
-        plant_err(Plant {
-            load: Signal::Trapezoid {
-                distance: 1.0,
-                max_speed: 0.0,
-                acceleration: 1.0,
-                start: 0.0
-            },
-            ..d()
+        load_err(Signal::Sine {
+            amplitude: 1.0,
+            frequency_hz: -1.0,
+            phase: 0.0,
+            offset: 0.0
         }),
-        ("plant.load", "> 0")
+        "plant.load.frequency_hz must be >= 0, got -1"
+    );
+    assert_eq!(
+        load_err(Signal::Sine {
+            amplitude: 1.0,
+            frequency_hz: 1.0,
+            phase: 0.0,
+            offset: f64::INFINITY
+        }),
+        "plant.load.offset must be finite, got inf"
+    );
+    let trapezoid = |max_speed: f64, acceleration: f64| Signal::Trapezoid {
+        distance: 1.0,
+        max_speed,
+        acceleration,
+        start: 0.0,
+    };
+    assert_eq!(
+        load_err(trapezoid(0.0, 1.0)),
+        "plant.load.max_speed must be > 0, got 0"
+    );
+    assert_eq!(
+        load_err(trapezoid(1.0, -2.0)),
+        "plant.load.acceleration must be > 0, got -2"
+    );
+    assert_eq!(
+        load_err(trapezoid(1.0, 1.0).speed_profile(f64::NAN)),
+        "plant.load.distance must be finite, got NaN"
+    );
+    assert_eq!(
+        load_err(Signal::Step {
+            amplitude: 1.0,
+            start: f64::NAN
+        }),
+        "plant.load.start must be finite, got NaN"
+    );
+    assert_eq!(
+        load_err(Signal::Ramp {
+            slope: f64::NEG_INFINITY,
+            start: 0.0
+        }),
+        "plant.load.slope must be finite, got -inf"
     );
     let e = Engine::new(
         Plant { tm: -1.0, ..d() },
@@ -341,7 +380,10 @@ fn run_arguments_are_validated() {
         other => panic!("{other:?}"),
     }
     match e.run(&mut c, &Signal::Constant(f64::NAN), 1.0) {
-        Err(SimError::Param(p)) => assert_eq!((p.param, p.constraint), ("run.reference", "finite")),
+        Err(SimError::Param(p)) => {
+            assert_eq!((p.param, p.constraint), ("run.reference", "finite"));
+            assert_eq!(p.to_string(), "run.reference.value must be finite, got NaN");
+        }
         other => panic!("{other:?}"),
     }
 }
