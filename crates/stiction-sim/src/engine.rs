@@ -279,7 +279,22 @@ impl<F: Friction> Engine<F> {
                 tb_over_t * (am - am_prev)
             };
             am_prev = am;
+            // Signals are validated, but a finite signal can still overflow (a ramp of slope 1e308);
+            // checked before they reach the measurement, the controller or the trace.
             let m2 = self.plant.load.value(t);
+            if !m2.is_finite() {
+                return Err(SimError::NonFinite {
+                    what: "load torque",
+                    time: t,
+                });
+            }
+            let r = reference.value(t);
+            if !r.is_finite() {
+                return Err(SimError::NonFinite {
+                    what: "reference",
+                    time: t,
+                });
+            }
             let cog = self.plant.cogging_torque(state.a);
             let mf = hybrid.friction_torque(t, &state);
             // exactly 0 while stuck (friction balances the net torque by definition)
@@ -299,7 +314,7 @@ impl<F: Friction> Engine<F> {
             let meas = Measurement {
                 k,
                 t,
-                reference: reference.value(t),
+                reference: r,
                 position: am,
                 speed: wm,
                 accel_torque: ma,

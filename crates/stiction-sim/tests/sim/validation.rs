@@ -479,3 +479,61 @@ fn run_duration_is_bounded_by_the_sample_count() {
     let ok = e.run(&mut c, &Signal::Constant(0.0), 1000.0 * t).unwrap();
     assert_eq!(ok.len(), 1001);
 }
+
+#[test]
+fn an_overflowing_reference_or_load_stops_the_run_naming_the_time() {
+    // Valid (finite) signals whose value overflows: slope 1e308 per s exceeds f64::MAX = 1.797e308
+    // after 1.797 s, first at the sample t = 1.798 s. Before the check the reference was recorded as
+    // inf and the run returned Ok.
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::default(),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    let ramp = Signal::Ramp {
+        slope: 1e308,
+        start: 0.0,
+    };
+    let first_inf = (1..3000)
+        .map(|k| k as f64 * 1e-3)
+        .find(|&t| !ramp.value(t).is_finite())
+        .unwrap();
+    assert!((first_inf - 1.798).abs() < 1e-9, "{first_inf}");
+    let err = e.run(&mut OpenLoop(|_| 0.0), &ramp, 2.0).unwrap_err();
+    assert_eq!(
+        err,
+        SimError::NonFinite {
+            what: "reference",
+            time: first_inf
+        }
+    );
+    assert_eq!(
+        err.to_string(),
+        format!("non-finite reference at t = {first_inf} s")
+    );
+    // A load that overflows at t = 0: offset + amplitude sin(pi/2) = 2e308 (each part finite). Before
+    // the check this surfaced as a non-finite "measurement" (the acceleration torque).
+    let plant = Plant {
+        load: Signal::Sine {
+            amplitude: 1e308,
+            frequency_hz: 1.0,
+            phase: std::f64::consts::FRAC_PI_2,
+            offset: 1e308,
+        },
+        ..Plant::default()
+    };
+    for friction in [FrictionModel::None, FrictionModel::default()] {
+        let e = Engine::new(plant.clone(), friction, EngineConfig::default()).unwrap();
+        let err = e
+            .run(&mut OpenLoop(|_| 0.0), &Signal::Constant(0.0), 0.1)
+            .unwrap_err();
+        assert_eq!(
+            err,
+            SimError::NonFinite {
+                what: "load torque",
+                time: 0.0
+            }
+        );
+    }
+}
