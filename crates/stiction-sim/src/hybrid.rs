@@ -251,7 +251,18 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                             _ => self.slip(s, u, t, stop)?,
                         }
                     }
-                    FrictionMode::Dynamic => self.dynamic(s, u, t, stop)?,
+                    FrictionMode::Dynamic => match self.lugre {
+                        Some(l) => self.dynamic(&l, s, u, t, stop)?,
+                        // A caller-built state (the fields are public) can claim the dynamic mode
+                        // for a static model: an input error, not a panic.
+                        None => {
+                            return Err(SimError::Param(ParamError::new(
+                                "state.mode",
+                                "Dynamic only with the LuGre friction model (code 3)",
+                                f64::from(FrictionMode::Dynamic.code()),
+                            )));
+                        }
+                    },
                 };
             }
             // A load step may end a stick phase: `stuck` checks the net torque at the start of the
@@ -730,8 +741,14 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     }
 
     /// LuGre phase on `[t, end]` with RODAS4 (L-stable), adaptive.
-    fn dynamic(&mut self, s: &mut PlantState, u: f64, t0: f64, end: f64) -> Result<f64, SimError> {
-        let l = self.lugre.expect("dynamic mode only with LuGre");
+    fn dynamic(
+        &mut self,
+        l: &LuGre,
+        s: &mut PlantState,
+        u: f64,
+        t0: f64,
+        end: f64,
+    ) -> Result<f64, SimError> {
         let mut t = t0;
         let mut y = [s.m1, s.w, s.a, l.sigma0 * s.z];
         let mut rejected_last = false;
@@ -740,7 +757,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
-            let f0 = self.rhs_lugre(&l, t, &y, u);
+            let f0 = self.rhs_lugre(l, t, &y, u);
             let w = y[1];
             let (g, dg) = l.curve.level_and_derivative(w);
             let dq = w.signum() / g - w.abs() * dg / (g * g);
@@ -765,7 +782,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             let dm2 = self.plant.load.derivative(t);
             let dfdt = [0.0, -dm2 * self.inv_tm, 0.0, 0.0];
             let out = ode::rodas4(
-                &mut |tt, yy| self.rhs_lugre(&l, tt, yy, u),
+                &mut |tt, yy| self.rhs_lugre(l, tt, yy, u),
                 &|b| solver.solve(b),
                 t,
                 &y,

@@ -537,3 +537,35 @@ fn an_overflowing_reference_or_load_stops_the_run_naming_the_time() {
         );
     }
 }
+
+#[test]
+fn a_dynamic_mode_state_without_lugre_is_an_error_not_a_panic() {
+    // PlantState's fields are public: a caller can hand a static model a state in the LuGre mode.
+    // Before, Hybrid::advance reached `expect("dynamic mode only with LuGre")` and panicked.
+    let plant = Plant::default();
+    for friction in [FrictionModel::default(), FrictionModel::None] {
+        let mut h =
+            stiction_sim::Hybrid::new(&plant, &friction, IntegratorConfig::default()).unwrap();
+        let mut s = stiction_sim::PlantState {
+            m1: 0.0,
+            w: 0.0,
+            a: 0.0,
+            z: 0.0,
+            mode: stiction_sim::FrictionMode::Dynamic,
+        };
+        match h.advance(&mut s, 0.1, 0.0, 1e-3) {
+            Err(SimError::Param(p)) => {
+                assert_eq!(p.param, "state.mode");
+                assert_eq!(p.value, 3.0);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // with LuGre the same state advances normally
+    let lugre = FrictionModel::LuGre(LuGre::default());
+    let mut h = stiction_sim::Hybrid::new(&plant, &lugre, IntegratorConfig::default()).unwrap();
+    let mut s = h.initial_state(&InitialState::default(), 0.0);
+    assert_eq!(s.mode, stiction_sim::FrictionMode::Dynamic);
+    h.advance(&mut s, 0.1, 0.0, 1e-3).unwrap();
+    assert!(s.m1 > 0.0);
+}
