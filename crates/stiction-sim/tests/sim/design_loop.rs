@@ -1,9 +1,9 @@
 //! The exact discrete closed loop of stiction-design (a state-space model built by probing the
 //! controller and the ZOH plant's matrix exponential) against this engine (hybrid integrator, friction
 //! off) running the same cascade through `CascadeController`: two independent computations of the
-//! same sampled loop. Tolerance 1e-9 of each signal's peak: the engine's default integrator error is
-//! far below that for a linear plant (the ZOH test asserts 1e-9 relative against the matrix
-//! exponential), and both sides only add rounding.
+//! same sampled loop. Tolerance 1e-9 of each signal's peak: the engine's
+//! closed-form slip path (friction off, step load) is exact up to rounding (the ZOH test asserts 1e-9
+//! relative against the matrix exponential), and both sides only add rounding.
 
 use crate::common::*;
 use stiction_design::analysis::{
@@ -42,9 +42,11 @@ fn engine_equals_the_exact_discrete_state_space_for_every_default_design() {
                 },
                 ..Plant::default()
             };
-            // Tighter than the default (rtol 1e-9): m1R contains Kw*wm = Kw*(TB/T)*(a[k]-a[k-1]),
-            // which amplifies the integrator's position error by ~1e4-1e5, and this test compares
-            // every output, m1R included, at 1e-9.
+            // Tighter than the default (rtol 1e-8). Friction off with a step load takes the
+            // closed-form slip path, which does not use rtol/atol, so this is harmless; it would
+            // matter on the DOPRI5 path: m1R contains Kw*wm = Kw*(TB/T)*(a[k]-a[k-1]), which
+            // amplifies the position error by ~1e4-1e5, and this test compares every output, m1R
+            // included, at 1e-9.
             let cfg = EngineConfig {
                 sample_time: t,
                 integrator: IntegratorConfig {

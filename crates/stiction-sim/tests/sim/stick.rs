@@ -196,7 +196,8 @@ fn coast(mc: f64, kv: f64, w0: f64, runge_kutta: bool) {
     for k in 0..tr.len() {
         let t = tr.t[k];
         if t < t_stop {
-            // 1e-10 relative: default rtol 1e-9 per step on a smooth, decaying solution
+            // 1e-10 relative: the closed-form path is exact up to rounding, DOPRI5 runs at the
+            // default rtol 1e-8 per step on a smooth, decaying solution
             assert!((tr.speed[k] - w_exact(t)).abs() <= 1e-10 * wa, "t={t}");
             assert_ne!(tr.mode[k], FrictionMode::Stuck);
         } else {

@@ -85,7 +85,9 @@ fn check(load: f64, t_load: f64) {
         let scale = max_abs(&tr);
         let err = max_diff(col, &tr);
         eprintln!("zoh state {j}: max error {err:e}, scale {scale:e}");
-        // 1e-9 relative: the integrator's default tolerance is 1e-9 per step; the loop is well damped.
+        // 1e-9 relative: friction off and a piecewise-constant load take the closed-form slip path
+        // (exact up to rounding, independent of the default rtol 1e-8); measured <= 1.1e-14
+        // relative (state 0, the torque: 9.7e-13 of 94).
         assert!(
             err <= 1e-9 * scale,
             "state {j}: max error {err:e} vs scale {scale:e}"
