@@ -529,11 +529,22 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 self.h = next_h(self.h, h, fac);
             }
             self.steps += 1;
-            if events && out.y[1] * dir <= 0.0 {
-                let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h, &out.y);
-                let te = if tau >= h { t + h } else { t + tau };
-                self.zero_speed(s, te, ye[0], ye[2])?;
-                return Ok(te);
+            if events {
+                // w = 0 at the step end, or (both ends on the branch) inside the step at an interior
+                // minimum of dir*w: the end signs alone miss a dip through 0 and back.
+                let hit = if out.y[1] * dir <= 0.0 {
+                    Some((h, out.y))
+                } else if dir * f0[1] < 0.0 && dir * out.f[1] > 0.0 {
+                    self.dip_below_zero(u, dir, t, &y, &f0, h, out.f[1])
+                } else {
+                    None
+                };
+                if let Some((h_hit, y_hit)) = hit {
+                    let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h_hit, &y_hit);
+                    let te = if tau >= h { t + h } else { t + tau };
+                    self.zero_speed(s, te, ye[0], ye[2])?;
+                    return Ok(te);
+                }
             }
             t = if h == end - t { end } else { t + h };
             y = out.y;
@@ -563,6 +574,60 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             FrictionMode::Backward
         };
         self.count_event(te, s.mode)
+    }
+
+    /// Within an accepted step of size `h` from `(t, y0)` (`wdot1 = dw/dt` at its end) where
+    /// `phi = dir * w` is positive at both
+    /// ends, decreasing at the start and increasing at the end (an interior minimum): searches the
+    /// minimum by regula falsi (Illinois) on `phi'` over re-integrated steps from the step start and
+    /// returns the first evaluated `(tau, y(tau))` with `phi <= 0`, if any. Stops when the bracket of
+    /// the minimum is below `1e-9 h` (`phi` there is within `phi'' (1e-9 h)^2` of its minimum) or
+    /// after 40 evaluations; a dip deeper than the local error is found, a touch of 0 within
+    /// rounding may not be.
+    #[allow(clippy::too_many_arguments)]
+    fn dip_below_zero(
+        &mut self,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y0: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+        wdot1: f64,
+    ) -> Option<(f64, [f64; 3])> {
+        let (mut lo, mut hi) = (0.0, h);
+        let (mut d_lo, mut d_hi) = (dir * f0[1], dir * wdot1);
+        let mut side = 0i8; // Illinois: which end was kept last
+        for _ in 0..40 {
+            if hi - lo <= 1e-9 * h {
+                break;
+            }
+            let mut tau = lo + (hi - lo) * d_lo / (d_lo - d_hi);
+            if !(tau > lo && tau < hi) {
+                tau = 0.5 * (lo + hi);
+            }
+            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, tau);
+            if dir * out.y[1] <= 0.0 {
+                return Some((tau, out.y));
+            }
+            let d = dir * out.f[1];
+            if d < 0.0 {
+                lo = tau;
+                d_lo = d;
+                if side == -1 {
+                    d_hi *= 0.5;
+                }
+                side = -1;
+            } else {
+                hi = tau;
+                d_hi = d;
+                if side == 1 {
+                    d_lo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        None
     }
 
     /// Finds the first `tau` in `(0, h]` where `dir * w` reaches 0, by safeguarded Newton iteration on

@@ -436,3 +436,81 @@ fn breakaway_against_cogging_at_the_stuck_position() {
         assert!(moved, "the shaft must slide far enough to vary the cogging");
     }
 }
+
+/// A shallow dip of the speed through zero and back that lies inside one DOPRI5 step. Forward slip
+/// of the Karnopp drive with the motor torque held at `m1 = u = mC` and a 1 Hz sine load
+/// `m2 = A sin(wf t)`: `TM w' = -kv w - A sin(wf t)`, linear, so
+/// `w(t) = Wp(t) + (w0 - Wp(0)) exp(-kv t/TM)` with the periodic `Wp = P sin + Q cos`,
+/// `P = -A kv/D`, `Q = A TM wf/D`, `D = kv^2 + (TM wf)^2`. With `w0 = 0.16319` the speed dips to
+/// about -3.5e-6 around t = 0.5 s for about 3 ms, while the smooth solution lets DOPRI5 take steps of
+/// several ms: both step ends can be positive. At `w = 0` the net torque `mC - m2` is about 0.07
+/// `<= mS`, so the shaft must stick there (until `m2 < -0.03` at about 0.60 s).
+#[test]
+fn a_zero_crossing_and_back_inside_one_step_is_not_missed() {
+    let (amp, f, u) = (0.05, 1.0, 0.07);
+    let plant = Plant {
+        load: Signal::Sine {
+            amplitude: amp,
+            frequency_hz: f,
+            phase: 0.0,
+            offset: 0.0,
+        },
+        ..Plant::default()
+    };
+    let friction = Karnopp::default();
+    let (tm, kv) = (plant.tm, friction.viscous);
+    assert_eq!(u, friction.coulomb);
+    let wf = std::f64::consts::TAU * f;
+    let d = kv * kv + tm * tm * wf * wf;
+    let (p, q) = (-amp * kv / d, amp * tm * wf / d);
+    let wp = |t: f64| p * (wf * t).sin() + q * (wf * t).cos();
+    let w0 = 0.16319;
+    let w = |t: f64| wp(t) + (w0 - wp(0.0)) * (-kv * t / tm).exp();
+    // first zero of the exact speed: grid scan, then bisection (the dip is about 3 ms wide)
+    let mut t_zero = None;
+    let mut dip: f64 = 0.0;
+    let dt = 1e-5;
+    for i in 1..55_000 {
+        let t = i as f64 * dt;
+        dip = dip.min(w(t));
+        if t_zero.is_none() && w(t) <= 0.0 {
+            let (mut lo, mut hi) = (t - dt, t);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if w(mid) > 0.0 { lo = mid } else { hi = mid }
+            }
+            t_zero = Some(hi);
+        }
+    }
+    let t_zero = t_zero.expect("the exact speed must reach 0");
+    assert!(dip < -3e-6 && dip > -4e-6, "dip {dip:e}");
+    assert!((t_zero - 0.4987).abs() < 1e-3, "{t_zero}");
+
+    let mut h = Hybrid::new(&plant, &friction, IntegratorConfig::default()).unwrap();
+    let init = InitialState {
+        torque: u,
+        speed: w0,
+        ..InitialState::default()
+    };
+    let mut s = h.initial_state(&init, 0.0);
+    assert_eq!(s.mode, FrictionMode::Forward);
+    // one call over [0, 0.55 s]: no sample stops, the step size is the integrator's own
+    h.advance(&mut s, u, 0.0, 0.55).unwrap();
+    let (te, mode) = h.last_event().expect("the dip through w = 0 was missed");
+    assert_eq!(mode, FrictionMode::Stuck);
+    assert_eq!((s.mode, s.w), (FrictionMode::Stuck, 0.0));
+    // The event time carries the integrated speed's error (DOPRI5, rtol 1e-8 per step) divided by
+    // the slope |w'| = sqrt(2 w'' depth) ~ 4.6e-3 /s where the dip crosses zero: 1e-8 s allows a
+    // speed error of 5e-11, far below the dip depth 3.5e-6 and its width 3 ms. Measured 3.0e-10 s
+    // (21 accepted steps over 0.55 s, so the steps are ~25 ms, 8x the dip).
+    assert!(
+        (te - t_zero).abs() <= 1e-8,
+        "stuck at {te} vs analytic zero {t_zero} (diff {:e})",
+        te - t_zero
+    );
+    eprintln!(
+        "dip {dip:e}, zero at {t_zero}, event at {te} (diff {:e}), {} steps",
+        te - t_zero,
+        h.steps
+    );
+}
