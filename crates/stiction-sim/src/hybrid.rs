@@ -535,7 +535,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 let hit = if out.y[1] * dir <= 0.0 {
                     Some((h, out.y))
                 } else if dir * f0[1] < 0.0 && dir * out.f[1] > 0.0 {
-                    self.dip_below_zero(u, dir, t, &y, &f0, h, out.f[1])
+                    self.dip_below_zero(u, dir, t, &y, &f0, h, out.y[1], out.f[1])
                 } else {
                     None
                 };
@@ -576,14 +576,19 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         self.count_event(te, s.mode)
     }
 
-    /// Within an accepted step of size `h` from `(t, y0)` (`wdot1 = dw/dt` at its end) where
-    /// `phi = dir * w` is positive at both
-    /// ends, decreasing at the start and increasing at the end (an interior minimum): searches the
-    /// minimum by regula falsi (Illinois) on `phi'` over re-integrated steps from the step start and
-    /// returns the first evaluated `(tau, y(tau))` with `phi <= 0`, if any. Stops when the bracket of
-    /// the minimum is below `1e-9 h` (`phi` there is within `phi'' (1e-9 h)^2` of its minimum) or
-    /// after 40 evaluations; a dip deeper than the local error is found, a touch of 0 within
-    /// rounding may not be.
+    /// Within an accepted step of size `h` from `(t, y0)` to `y1` (`wdot1 = dw/dt` there) where
+    /// `phi = dir * w` is positive at both ends, decreasing at the start and increasing at the end
+    /// (an interior minimum): does the solution dip to `phi <= 0` inside? Returns the first evaluated
+    /// `(tau, y(tau))` with `phi <= 0`, which brackets the zero with the step start.
+    ///
+    /// Screen: the cubic Hermite interpolant of `phi` from both ends' values and slopes; a minimum
+    /// above half the smaller end value is taken as no dip (an accepted step resolves the solution
+    /// far better than that). Otherwise the minimum is searched by regula falsi (Illinois) on `phi'`
+    /// over re-integrated steps from the step start (the solution itself, not an interpolant),
+    /// starting at the interpolant's minimum; it stops with no dip once convexity bounds the minimum
+    /// above 0 (`phi(tau) - 2 |phi'(tau)| bracket > 0`), the bracket is below `1e-9 h`, or after 40
+    /// evaluations. A dip deeper than the local error is found; a touch of 0 within rounding may
+    /// not be.
     #[allow(clippy::too_many_arguments)]
     fn dip_below_zero(
         &mut self,
@@ -593,21 +598,43 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         y0: &[f64; 3],
         f0: &[f64; 3],
         h: f64,
+        w1: f64,
         wdot1: f64,
     ) -> Option<(f64, [f64; 3])> {
-        let (mut lo, mut hi) = (0.0, h);
+        let (p0, p1) = (dir * y0[1], dir * w1);
         let (mut d_lo, mut d_hi) = (dir * f0[1], dir * wdot1);
+        // Hermite cubic on s in [0, 1]: p'(s) = a s^2 + b s + c, p'(0) < 0 < p'(1): one root inside.
+        let (hd0, hd1) = (h * d_lo, h * d_hi);
+        let a = 6.0 * (p0 - p1) + 3.0 * (hd0 + hd1);
+        let b = 6.0 * (p1 - p0) - 4.0 * hd0 - 2.0 * hd1;
+        let (mut s_lo, mut s_hi) = (0.0, 1.0);
+        for _ in 0..50 {
+            let m = 0.5 * (s_lo + s_hi);
+            if (a * m + b) * m + hd0 < 0.0 {
+                s_lo = m;
+            } else {
+                s_hi = m;
+            }
+        }
+        let sm = 0.5 * (s_lo + s_hi);
+        let (s2, s3) = (sm * sm, sm * sm * sm);
+        let pm = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+            + (s3 - 2.0 * s2 + sm) * hd0
+            + (3.0 * s2 - 2.0 * s3) * p1
+            + (s3 - s2) * hd1;
+        if pm > 0.5 * p0.min(p1) {
+            return None;
+        }
+        let (mut lo, mut hi) = (0.0, h);
+        let mut tau = sm * h;
         let mut side = 0i8; // Illinois: which end was kept last
         for _ in 0..40 {
-            if hi - lo <= 1e-9 * h {
-                break;
-            }
-            let mut tau = lo + (hi - lo) * d_lo / (d_lo - d_hi);
             if !(tau > lo && tau < hi) {
                 tau = 0.5 * (lo + hi);
             }
             let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, tau);
-            if dir * out.y[1] <= 0.0 {
+            let phi = dir * out.y[1];
+            if phi <= 0.0 {
                 return Some((tau, out.y));
             }
             let d = dir * out.f[1];
@@ -626,6 +653,10 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 }
                 side = 1;
             }
+            if hi - lo <= 1e-9 * h || phi - 2.0 * d.abs() * (hi - lo) > 0.0 {
+                break;
+            }
+            tau = lo + (hi - lo) * d_lo / (d_lo - d_hi);
         }
         None
     }
