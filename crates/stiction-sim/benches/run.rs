@@ -1,7 +1,10 @@
 //! A 1-s run at T = 1 ms under structure A (P position + modified PI speed, Table I gains for the
-//! project defaults), with Stribeck friction and with LuGre friction, at the default accuracy.
+//! project defaults), at the default accuracy:
 //!
-//! Scenario: position step of 0.01 at t = 0, load step of 0.03 at t = 0.5003 s (inside an interval).
+//! * `run_1s_stribeck`, `run_1s_lugre`: position step of 0.01 at t = 0, load step of 0.03 at
+//!   t = 0.5003 s (inside an interval); mostly stuck with Stribeck.
+//! * `run_1s_stribeck_sliding`: trapezoid move of 0.4 (0.5 /s cruise, 5 /s^2), no load, Stribeck:
+//!   sliding almost all the time (the DOPRI5 path's cost per sliding sample).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -39,35 +42,59 @@ fn bench(c: &mut Criterion) {
         ..Plant::default()
     };
     let cfg = EngineConfig::default();
-    let reference = Signal::Step {
+    let step = Signal::Step {
         amplitude: 0.01,
         start: 0.0,
     };
-    for (name, friction) in [
+    // Sliding-dominated: a trapezoid move of 0.4 (accelerate 0.1 s at 5 /s^2 to 0.5 /s, cruise
+    // 0.7 s, decelerate 0.1 s, arriving at 0.9 s), no load: the shaft slides almost all the time.
+    let trapezoid = Signal::Trapezoid {
+        distance: 0.4,
+        max_speed: 0.5,
+        acceleration: 5.0,
+        start: 0.0,
+    };
+    let no_load = Plant::default();
+    for (name, friction, plant, reference) in [
         (
             "run_1s_stribeck",
             FrictionModel::Stribeck(Stribeck::default()),
+            &plant,
+            &step,
         ),
-        ("run_1s_lugre", FrictionModel::LuGre(LuGre::default())),
+        (
+            "run_1s_lugre",
+            FrictionModel::LuGre(LuGre::default()),
+            &plant,
+            &step,
+        ),
+        (
+            "run_1s_stribeck_sliding",
+            FrictionModel::Stribeck(Stribeck::default()),
+            &no_load,
+            &trapezoid,
+        ),
     ] {
         let engine = Engine::new(plant.clone(), friction, cfg).unwrap();
-        let mut ctl = controller(&plant, cfg.sample_time);
-        let tr = engine.run(&mut ctl, &reference, 1.0).unwrap();
+        let mut ctl = controller(plant, cfg.sample_time);
+        let tr = engine.run(&mut ctl, reference, 1.0).unwrap();
         let stuck = tr
             .mode
             .iter()
             .filter(|m| **m == stiction_sim::FrictionMode::Stuck)
             .count();
         eprintln!(
-            "{name}: {} samples, {} integration steps, {stuck} stuck samples, final position {:.6}",
+            "{name}: {} samples, {} integration steps ({} rejected), {stuck} stuck samples, final \
+             position {:.6}",
             tr.len(),
             tr.steps,
+            tr.rejected_steps,
             tr.position.last().unwrap()
         );
         c.bench_function(name, |b| {
             b.iter(|| {
                 ctl.reset();
-                black_box(engine.run(&mut ctl, black_box(&reference), 1.0).unwrap())
+                black_box(engine.run(&mut ctl, black_box(reference), 1.0).unwrap())
             })
         });
     }
