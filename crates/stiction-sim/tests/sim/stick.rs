@@ -486,31 +486,42 @@ fn a_zero_crossing_and_back_inside_one_step_is_not_missed() {
     assert!(dip < -3e-6 && dip > -4e-6, "dip {dip:e}");
     assert!((t_zero - 0.4987).abs() < 1e-3, "{t_zero}");
 
-    let mut h = Hybrid::new(&plant, &friction, IntegratorConfig::default()).unwrap();
     let init = InitialState {
         torque: u,
         speed: w0,
         ..InitialState::default()
     };
-    let mut s = h.initial_state(&init, 0.0);
-    assert_eq!(s.mode, FrictionMode::Forward);
-    // one call over [0, 0.55 s]: no sample stops, the step size is the integrator's own
-    h.advance(&mut s, u, 0.0, 0.55).unwrap();
-    let (te, mode) = h.last_event().expect("the dip through w = 0 was missed");
-    assert_eq!(mode, FrictionMode::Stuck);
-    assert_eq!((s.mode, s.w), (FrictionMode::Stuck, 0.0));
-    // The event time carries the integrated speed's error (DOPRI5, rtol 1e-8 per step) divided by
-    // the slope |w'| = sqrt(2 w'' depth) ~ 4.6e-3 /s where the dip crosses zero: 1e-8 s allows a
-    // speed error of 5e-11, far below the dip depth 3.5e-6 and its width 3 ms. Measured 3.0e-10 s
-    // (21 accepted steps over 0.55 s, so the steps are ~25 ms, 8x the dip).
-    assert!(
-        (te - t_zero).abs() <= 1e-8,
-        "stuck at {te} vs analytic zero {t_zero} (diff {:e})",
-        te - t_zero
-    );
-    eprintln!(
-        "dip {dip:e}, zero at {t_zero}, event at {te} (diff {:e}), {} steps",
-        te - t_zero,
-        h.steps
-    );
+    // adaptive (default) and fixed steps of 11 ms (the dip, about 3 ms wide around 0.5 s, lies
+    // strictly inside the step [0.495, 0.506] of that grid: both its ends have w > 0)
+    for cfg in [
+        IntegratorConfig::default(),
+        IntegratorConfig {
+            fixed_step: Some(0.011),
+            ..IntegratorConfig::default()
+        },
+    ] {
+        let mut h = Hybrid::new(&plant, &friction, cfg).unwrap();
+        let mut s = h.initial_state(&init, 0.0);
+        assert_eq!(s.mode, FrictionMode::Forward);
+        // one call over [0, 0.55 s]: no sample stops, the step size is the integrator's own
+        h.advance(&mut s, u, 0.0, 0.55).unwrap();
+        let (te, mode) = h.last_event().expect("the dip through w = 0 was missed");
+        assert_eq!(mode, FrictionMode::Stuck);
+        assert_eq!((s.mode, s.w), (FrictionMode::Stuck, 0.0));
+        // The event time carries the integrated speed's error divided by the slope
+        // |w'| = sqrt(2 w'' depth) ~ 4.6e-3 /s where the dip crosses zero: 1e-8 s allows a speed
+        // error of 5e-11, far below the dip depth 3.5e-6 and its width 3 ms. Measured 3.0e-10 s
+        // adaptive (21 accepted steps over 0.55 s, ~25 ms each, 8x the dip) and 1.0e-11 s with 11 ms
+        // fixed steps.
+        assert!(
+            (te - t_zero).abs() <= 1e-8,
+            "{cfg:?}: stuck at {te} vs analytic zero {t_zero} (diff {:e})",
+            te - t_zero
+        );
+        eprintln!(
+            "dip {dip:e}, zero at {t_zero}, event at {te} (diff {:e}), {} steps",
+            te - t_zero,
+            h.steps
+        );
+    }
 }
