@@ -11,12 +11,11 @@
 
 use std::fmt;
 
-use stiction_control::{Cascade, CascadeInput, CascadeOutput, CascadeState};
 use stiction_design::{
     Design, DesignError, DesignRequest, Drive, LoopMode, Structure, design as run_design, evaluate,
 };
 
-use crate::engine::{Controller, Engine, EngineConfig, Measurement, Trace};
+use crate::engine::{Engine, EngineConfig, Trace};
 use crate::error::SimError;
 use crate::friction::{Friction, FrictionModel};
 use crate::metrics::{self, Metrics, MetricsConfig};
@@ -84,6 +83,13 @@ pub enum ScenarioError {
         /// Why.
         error: DesignError,
     },
+    /// The designed cascade's coefficients were rejected by the controller's own validation.
+    Controller {
+        /// Structure name.
+        structure: String,
+        /// Why.
+        error: stiction_control::Error,
+    },
     /// A run failed (non-finite state, too many events).
     Run {
         /// Structure name.
@@ -103,6 +109,9 @@ impl fmt::Display for ScenarioError {
             } => write!(f, "{field} must be {constraint}, got {value}"),
             ScenarioError::Design { structure, error } => {
                 write!(f, "structure \"{structure}\": design impossible: {error}")
+            }
+            ScenarioError::Controller { structure, error } => {
+                write!(f, "structure \"{structure}\": invalid controller: {error}")
             }
             ScenarioError::Run { structure, error } => {
                 write!(f, "structure \"{structure}\": run failed: {error}")
@@ -387,7 +396,12 @@ impl Scenario {
         };
         let engine = Engine::new(self.plant.clone(), self.friction, self.engine)
             .map_err(|e| err(SimError::Param(e)))?;
-        let mut ctl = CascadeController::new(design.cascade);
+        let mut ctl = crate::CascadeController::try_new(design.cascade).map_err(|error| {
+            ScenarioError::Controller {
+                structure: name.clone(),
+                error,
+            }
+        })?;
         let trace = engine
             .run(&mut ctl, &self.reference, self.duration)
             .map_err(err)?;
@@ -486,83 +500,6 @@ pub fn slug(name: &str) -> String {
         s.pop();
     }
     s
-}
-
-/// Channels reported by [`CascadeController`], in order.
-pub const CHANNELS: [&str; 5] = [
-    "speed_ref",
-    "integral",
-    "accel_estimate",
-    "disturbance_estimate",
-    "saturated",
-];
-
-/// Index of a channel in [`CHANNELS`].
-pub fn channel_index(name: &str) -> Option<usize> {
-    CHANNELS.iter().position(|c| *c == name)
-}
-
-/// Adapter: the `stiction-control` cascade (f64) as an engine [`Controller`].
-///
-/// Channels ([`CHANNELS`]): `speed_ref` (`wR[k]`), `integral` (`I[k]`), `accel_estimate`
-/// (`mae[k]`, 0 without an estimator), `disturbance_estimate` (`m2e[k]`, 0 without a DOB),
-/// `saturated` (1 when the torque limit cut the output). Whether the estimates exist is
-/// [`CascadeController::has_estimator`] / [`CascadeController::has_dob`].
-#[derive(Clone, Debug)]
-pub struct CascadeController {
-    cascade: Cascade<f64>,
-    state: CascadeState<f64>,
-    last: CascadeOutput<f64>,
-}
-
-impl CascadeController {
-    /// A controller at rest.
-    pub fn new(cascade: Cascade<f64>) -> Self {
-        Self {
-            cascade,
-            state: CascadeState::default(),
-            last: CascadeOutput::default(),
-        }
-    }
-    /// `true` if the cascade has an acceleration-torque estimator (structure B).
-    pub fn has_estimator(&self) -> bool {
-        self.cascade.estimator.is_some()
-    }
-    /// `true` if the cascade has a disturbance observer (structure C).
-    pub fn has_dob(&self) -> bool {
-        self.cascade.dob.is_some()
-    }
-}
-
-impl Controller for CascadeController {
-    #[inline]
-    fn update(&mut self, m: &Measurement) -> f64 {
-        self.last = self.cascade.update(
-            &mut self.state,
-            CascadeInput {
-                reference: m.reference,
-                position: m.position,
-                measured_accel_torque: m.accel_torque,
-            },
-        );
-        self.last.output
-    }
-    fn channels(&self) -> &[&'static str] {
-        &CHANNELS
-    }
-    fn report(&self, out: &mut [f64]) {
-        let o = &self.last;
-        let vals = [
-            o.speed_ref,
-            o.pi.integral,
-            o.accel_estimate.unwrap_or(0.0),
-            o.disturbance_estimate.unwrap_or(0.0),
-            if o.pi.saturated { 1.0 } else { 0.0 },
-        ];
-        for (d, v) in out.iter_mut().zip(vals) {
-            *d = v;
-        }
-    }
 }
 
 /// The project's default drive and test: `TM = 0.1 s`, `TB = 1 s`, `Tei = 0.5 ms`, `T = 1 ms`,
@@ -684,11 +621,11 @@ mod tests {
         let s = default_step(0.001);
         let run = s.run(0).unwrap();
         let tr = &run.trace;
-        let mut st = CascadeState::default();
+        let mut st = stiction_control::CascadeState::default();
         for k in 0..tr.len() {
             let o = run.design.cascade.update(
                 &mut st,
-                CascadeInput {
+                stiction_control::CascadeInput {
                     reference: tr.reference[k],
                     position: tr.position_measured[k],
                     measured_accel_torque: 0.0,

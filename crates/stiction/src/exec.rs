@@ -48,10 +48,6 @@ pub struct StructureResult {
     pub run: Run,
     /// Its metrics.
     pub metrics: Metrics,
-    /// Has an acceleration estimate (structure B).
-    pub has_estimator: bool,
-    /// Has a disturbance estimate (structure C).
-    pub has_dob: bool,
 }
 
 /// One scenario's results, structures in file order.
@@ -79,16 +75,9 @@ fn one(sc: &Scenario, i: usize) -> Result<StructureResult, Failure> {
             sc.name, sc.structures[i].name, design.check.max_pole_magnitude
         )));
     }
-    let has_estimator = design.cascade.estimator.is_some();
-    let has_dob = design.cascade.dob.is_some();
     let run = sc.run_design(i, design).map_err(scenario_err)?;
     let metrics = sc.metrics(&run.trace);
-    Ok(StructureResult {
-        run,
-        metrics,
-        has_estimator,
-        has_dob,
-    })
+    Ok(StructureResult { run, metrics })
 }
 
 /// Runs every structure of every scenario, in parallel; results in input order. A progress bar

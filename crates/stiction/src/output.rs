@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 use stiction_design::linalg::roots;
 use stiction_design::{Design, analyze};
-use stiction_sim::scenario::{CHANNELS, Scenario, slug};
+use stiction_sim::scenario::{Scenario, slug};
 
 use crate::exec::{Failure, ScenarioResult, StructureResult};
 
@@ -41,20 +41,13 @@ pub const CSV_COLUMNS: [&str; 11] = [
 /// One CSV per structure, every sampling instant; empty cells where the structure has no estimate.
 pub fn csv(r: &StructureResult) -> String {
     let tr = &r.run.trace;
-    let nc = CHANNELS.len();
-    let ie = CHANNELS
-        .iter()
-        .position(|c| *c == "accel_estimate")
-        .unwrap_or(0);
-    let id = CHANNELS
-        .iter()
-        .position(|c| *c == "disturbance_estimate")
-        .unwrap_or(0);
+    // The estimate columns are found by name: the controller reports them only when they exist.
+    let ae = tr.channel("accel_estimate");
+    let de = tr.channel("disturbance_estimate");
     let mut s = String::with_capacity(tr.len() * 120);
     s.push_str(&CSV_COLUMNS.join(","));
     s.push('\n');
     for k in 0..tr.len() {
-        let row = &tr.channels[k * nc..(k + 1) * nc];
         let _ = write!(
             s,
             "{},{},{},{},{},{},{},{},{},",
@@ -68,12 +61,12 @@ pub fn csv(r: &StructureResult) -> String {
             num(tr.friction[k]),
             num(tr.load[k]),
         );
-        if r.has_estimator {
-            s.push_str(&num(row[ie]));
+        if let Some(a) = &ae {
+            s.push_str(&num(a[k]));
         }
         s.push(',');
-        if r.has_dob {
-            s.push_str(&num(row[id]));
+        if let Some(d) = &de {
+            s.push_str(&num(d[k]));
         }
         s.push('\n');
     }
