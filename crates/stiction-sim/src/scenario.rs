@@ -463,7 +463,9 @@ fn validate_friction(f: &FrictionModel) -> Result<(), ScenarioError> {
             positive("friction.exponent", s.exponent)
         }
         FrictionModel::LuGre(l) => {
-            levels(l.curve.breakaway, l.curve.coulomb, l.sigma2)?;
+            // LuGre's viscous term is sigma2 (its Stribeck curve's own `viscous` is unused).
+            levels(l.curve.breakaway, l.curve.coulomb, l.curve.viscous)?;
+            non_negative("friction.sigma2", l.sigma2)?;
             positive("friction.static", l.curve.breakaway)?;
             // g(w) -> mC divides the bristle rate: LuGre needs mC > 0.
             positive("friction.coulomb", l.curve.coulomb)?;

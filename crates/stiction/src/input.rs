@@ -419,7 +419,13 @@ fn request(
             &format!("{what}: it has no filter"),
         )?,
     }
+    if let Some(tf) = s.tf {
+        to_f64_check(&format!("{p}.tf"), tf, tf > 0.0, "> 0")?;
+    }
     if st == Structure::AccelerationFeedback(EstimatorKind::Observer) {
+        if let Some(teo) = s.teo {
+            to_f64_check(&format!("{p}.teo"), teo, teo > 0.0, "> 0")?;
+        }
         req.teo = s.teo;
     } else {
         not_for(
@@ -562,6 +568,10 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput>
         )?;
         (d.tm.unwrap_or(0.1), d.tb.unwrap_or(1.0))
     };
+    if let Some(p) = d.peak_torque {
+        // Checked here, in the file's own unit: the derived drive.torque_limit is not a key the user wrote.
+        to_f64_check("drive.peak_torque", p, p > 0.0, "> 0 (N m)")?;
+    }
     let torque_limit = match (d.torque_limit, d.peak_torque) {
         (Some(_), Some(_)) => {
             return Err(bad(

@@ -442,6 +442,33 @@ fn invalid_value_names_key_and_constraint() {
     );
 }
 
+/// Each error names the key the user wrote (not a derived or internal parameter).
+#[test]
+fn errors_name_the_key_written_in_the_file() {
+    // LuGre's viscous coefficient is `sigma2`, not `viscous`.
+    assert_bad(
+        &format!("{GOOD}\n[friction]\nmodel = \"lugre\"\nsigma2 = -1.0\n"),
+        &["friction.sigma2 must be >= 0, got -1"],
+    );
+    // Physical-units drive: the peak torque is checked as written, not as the derived torque_limit.
+    let physical = GOOD.replace(
+        "tm = 0.1",
+        "inertia = 0.001\nrated_torque = 1.0\nrated_speed = 3000.0\npeak_torque = -2.0",
+    );
+    assert_bad(&physical, &["drive.peak_torque must be > 0 (N m), got -2"]);
+    // The structure's filter and observer time constants carry the structure[i] prefix.
+    let dob = GOOD.replace(
+        "kind = \"standard\"",
+        "kind = \"disturbance-observer\"\ntf = -1.0",
+    );
+    assert_bad(&dob, &["structure[1].tf must be > 0, got -1"]);
+    let obs = GOOD.replace(
+        "kind = \"standard\"",
+        "kind = \"acceleration-feedback\"\nestimator = \"observer\"\nteo = 0.0",
+    );
+    assert_bad(&obs, &["structure[1].teo must be > 0, got 0"]);
+}
+
 #[test]
 fn impossible_design_is_explained() {
     // te larger than the Km = 0 value needs Km < 0.
