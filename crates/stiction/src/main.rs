@@ -202,6 +202,7 @@ fn fmt_poles(v: Option<&serde_json::Value>) -> String {
 }
 
 fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
+    output::check_out(out)?;
     let sc = input::load(file)?;
     let results = run_all(vec![sc])?;
     let sr = &results[0];
@@ -218,6 +219,7 @@ fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
 }
 
 fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    output::check_out(out)?;
     let scenarios: Vec<Scenario> = if files.is_empty() {
         study::builtin()?
     } else {

@@ -241,6 +241,34 @@ pub fn main_table(sr: &ScenarioResult) -> String {
     table(&h, &main_rows(sr))
 }
 
+/// Checks `--out` before anything runs: it must name a directory (not `.` or `..`), not be an
+/// existing file, and its nearest existing ancestor must be a directory (missing parents are
+/// created by [`write_atomic`]).
+pub fn check_out(dir: &Path) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {} exists and is not a directory",
+            dir.display()
+        )));
+    }
+    if dir.file_name().is_none() {
+        return Err(Failure::Input(format!(
+            "--out {} must name a directory (not `.` or `..`)",
+            dir.display()
+        )));
+    }
+    if let Some(a) = dir.ancestors().skip(1).find(|a| a.exists())
+        && !a.is_dir()
+    {
+        return Err(Failure::Input(format!(
+            "--out {}: {} is not a directory",
+            dir.display(),
+            a.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Writes `files` (name, contents) into `dir` atomically: everything goes into a fresh temporary
 /// directory beside `dir`, which then replaces `dir`. On any failure nothing is left behind and an
 /// existing `dir` is untouched.
@@ -248,29 +276,17 @@ pub fn write_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), Failu
     let io = |what: &str, p: &Path, e: std::io::Error| {
         Failure::Run(format!("{what} {}: {e}", p.display()))
     };
-    if dir.exists() && !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {} exists and is not a directory",
-            dir.display()
-        )));
-    }
+    check_out(dir)?;
     let parent = match dir.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    if !parent.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {}: parent directory {} does not exist",
-            dir.display(),
-            parent.display()
-        )));
-    }
-    let Some(base) = dir.file_name().map(|n| n.to_string_lossy().into_owned()) else {
-        return Err(Failure::Input(format!(
-            "--out {} must name a directory (not `.` or `..`)",
-            dir.display()
-        )));
-    };
+    // `--out out/reversal` on a fresh checkout: the parent is created, only after every run succeeded.
+    std::fs::create_dir_all(&parent).map_err(|e| io("cannot create", &parent, e))?;
+    let base = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
     let old = parent.join(format!(".{base}.old-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);

@@ -469,6 +469,51 @@ fn errors_name_the_key_written_in_the_file() {
     assert_bad(&obs, &["structure[1].teo must be > 0, got 0"]);
 }
 
+/// `--out out/reversal` on a fresh checkout: missing parents are created; an `--out` that cannot
+/// be a directory is refused with exit 2 before anything runs (the built-in study would take
+/// seconds; here it must not even start, so nothing is written and the file is untouched).
+#[test]
+fn out_parents_are_created_and_bad_out_is_refused_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    let out = tmp.path().join("a").join("b").join("run");
+    bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(out.join("metrics.json").is_file());
+    assert!(out.join("a.csv").is_file());
+    let file = write(tmp.path(), "taken", "keep");
+    for (target, msg) in [
+        (file.clone(), "exists and is not a directory".to_string()),
+        (
+            file.join("x"),
+            format!("{} is not a directory", file.display()),
+        ),
+    ] {
+        for args in [vec!["compare"], vec!["simulate", f.to_str().unwrap()]] {
+            let o = bin()
+                .args(&args)
+                .arg("--out")
+                .arg(&target)
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(err.contains(&msg), "{args:?}: expected `{msg}` in: {err}");
+            assert!(
+                o.stdout.is_empty(),
+                "nothing ran: {}",
+                String::from_utf8_lossy(&o.stdout)
+            );
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+}
+
 #[test]
 fn impossible_design_is_explained() {
     // te larger than the Km = 0 value needs Km < 0.
