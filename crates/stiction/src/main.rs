@@ -210,9 +210,10 @@ fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
     let files = output::simulate_files(sr, svg);
     output::write_atomic(out, &files)?;
     print(&format!(
-        "{}\n{}\nwrote {} files to {}\n",
+        "{}\n{}\nall metrics\n{}\nwrote {} files to {}\n",
         sr.scenario.name,
         output::main_table(sr),
+        output::all_metrics_table(sr),
         files.len(),
         out.display()
     ))
@@ -271,6 +272,8 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
     for sr in &results {
         s.push_str(&format!("{}\n", report::labelled(&sr.scenario.name)));
         s.push_str(&output::main_table(sr));
+        s.push_str("\nall metrics\n");
+        s.push_str(&output::all_metrics_table(sr));
         s.push('\n');
     }
     s.push_str(&output::study_table(&results));

@@ -84,7 +84,14 @@ fn opt(v: Option<f64>) -> Value {
 pub fn metrics_json(r: &StructureResult) -> Value {
     let mut m = serde_json::Map::new();
     for (k, v) in r.metrics.fields() {
-        m.insert(k.into(), opt(v));
+        // Counts as integers and the flag as a boolean; every other metric a number or null.
+        let value = match k {
+            "stick_phases" => json!(r.metrics.stick_phases),
+            "reversals" => json!(r.metrics.reversals),
+            "limit_cycle" => json!(r.metrics.limit_cycle.is_some()),
+            _ => opt(v),
+        };
+        m.insert(k.into(), value);
     }
     json!({
         "name": r.run.structure,
@@ -239,6 +246,28 @@ pub fn main_table(sr: &ScenarioResult) -> String {
     let mut h = vec!["structure"];
     h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
     table(&h, &main_rows(sr))
+}
+
+/// Every metric of one scenario (one row per metric, one column per structure), the terminal's
+/// counterpart of the report's "All metrics"; `-` where a metric does not apply.
+pub fn all_metrics_table(sr: &ScenarioResult) -> String {
+    let mut h = vec!["metric"];
+    h.extend(sr.structures.iter().map(|r| r.run.structure.as_str()));
+    let fields: Vec<_> = sr.structures.iter().map(|r| r.metrics.fields()).collect();
+    let rows: Vec<Vec<String>> = stiction_sim::metrics::FIELD_NAMES
+        .iter()
+        .map(|name| {
+            let mut row = vec![(*name).to_string()];
+            let get =
+                |f: &[(&str, Option<f64>)]| f.iter().find(|(k, _)| k == name).and_then(|(_, v)| *v);
+            row.extend(fields.iter().map(|f| match (*name, get(f)) {
+                ("limit_cycle", Some(v)) => (if v != 0.0 { "yes" } else { "no" }).into(),
+                (_, v) => cell(v),
+            }));
+            row
+        })
+        .collect();
+    table(&h, &rows)
 }
 
 /// Checks `--out` before anything runs: it must name a directory (not `.` or `..`), not be an

@@ -129,8 +129,16 @@ fn every_shipped_scenario_simulates_and_parses_back() {
                 "{name}: {iae} vs {got}"
             );
             for (k, v) in s["metrics"].as_object().unwrap() {
-                assert!(v.is_null() || v.as_f64().is_some_and(f64::is_finite), "{k}");
+                match k.as_str() {
+                    "stick_phases" | "reversals" => assert!(v.is_u64(), "{k}: {v}"),
+                    "limit_cycle" => assert!(v.is_boolean(), "{k}: {v}"),
+                    _ => assert!(v.is_null() || v.as_f64().is_some_and(f64::is_finite), "{k}"),
+                }
             }
+            assert_eq!(
+                s["metrics"].as_object().unwrap().len(),
+                stiction_sim::metrics::FIELD_NAMES.len()
+            );
         }
         let svg = std::fs::read_dir(&out)
             .unwrap()
@@ -310,7 +318,7 @@ fn structure_a_shows_each_phenomenon() {
     };
     let low = sc("low constant speed");
     assert!(
-        low["limit_cycle"].as_f64().unwrap() == 1.0,
+        low["limit_cycle"].as_bool().unwrap(),
         "stick-slip at low speed"
     );
     assert!(low["stick_phases"].as_f64().unwrap() >= 10.0);
@@ -321,7 +329,7 @@ fn structure_a_shows_each_phenomenon() {
     );
     let step = sc("small position step");
     assert!(
-        step["limit_cycle"].as_f64().unwrap() == 1.0,
+        step["limit_cycle"].as_bool().unwrap(),
         "hunting at the target"
     );
     let mv = sc("position move");
@@ -388,13 +396,21 @@ kind = "standard"
 fn good_base_file_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let f = write(tmp.path(), "ok.toml", GOOD);
-    bin()
-        .arg("simulate")
-        .arg(&f)
-        .arg("--out")
-        .arg(tmp.path().join("o"))
-        .assert()
-        .success();
+    let text = stdout_ok(
+        bin()
+            .arg("simulate")
+            .arg(&f)
+            .arg("--out")
+            .arg(tmp.path().join("o")),
+    );
+    // The terminal lists every metric (not only the main table's), one line each, as in report.html.
+    for name in stiction_sim::metrics::FIELD_NAMES {
+        assert!(
+            text.lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
+            "{name} missing in:\n{text}"
+        );
+    }
 }
 
 #[test]
