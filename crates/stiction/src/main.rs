@@ -108,12 +108,18 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
                 .map_err(|e| Failure::Input(format!("{}: {e}", file.display())))?,
         );
     }
+    // One analysis per structure (design_json runs analyze()), shared by both outputs.
+    let values: Vec<serde_json::Value> = sc
+        .structures
+        .iter()
+        .zip(&designs)
+        .map(|(s, d)| output::design_json(&s.name, d))
+        .collect();
     if json {
         let v = serde_json::json!({
             "scenario": sc.name,
             "mode": output::mode_name(&sc),
-            "structures": sc.structures.iter().zip(&designs)
-                .map(|(s, d)| output::design_json(&s.name, d)).collect::<Vec<_>>(),
+            "structures": values,
         });
         let mut s = serde_json::to_string_pretty(&v).map_err(|e| Failure::Run(e.to_string()))?;
         s.push('\n');
@@ -123,9 +129,8 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
     let rows: Vec<Vec<String>> = sc
         .structures
         .iter()
-        .zip(&designs)
-        .map(|(st, d)| {
-            let v = output::design_json(&st.name, d);
+        .zip(designs.iter().zip(&values))
+        .map(|(st, (d, v))| {
             let g = |k: &str| v.get(k).and_then(|x| x.as_f64());
             vec![
                 st.name.clone(),
@@ -135,6 +140,7 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
                 output::cell(g("km")),
                 output::cell(g("ka")),
                 output::cell(g("ts")),
+                filters(d),
                 format!("{:.5}", d.check.max_pole_magnitude),
                 output::cell(Some(d.check.least_damping)),
                 output::cell(g("noise_gain")),
@@ -152,6 +158,7 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
             "Km",
             "Ka",
             "TS (s)",
+            "filter (s)",
             "max |z|",
             "damping",
             "noise gain",
@@ -160,8 +167,7 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
         ],
         &rows,
     ));
-    for (st, d) in sc.structures.iter().zip(&designs) {
-        let v = output::design_json(&st.name, d);
+    for (st, (d, v)) in sc.structures.iter().zip(designs.iter().zip(&values)) {
         let _ = std::fmt::Write::write_fmt(
             &mut s,
             format_args!(
@@ -175,6 +181,20 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
         );
     }
     print(&s)
+}
+
+/// The structure's filter time constants as `TF1 = 0.002` (`-` for none), MODEL.md's symbols.
+fn filters(d: &stiction_design::Design) -> String {
+    let f = &d.filters;
+    let parts: Vec<String> = [("TF1", f.tf1), ("TF2", f.tf2), ("Teo", f.teo), ("TF", f.tf)]
+        .iter()
+        .filter_map(|(n, v)| v.map(|v| format!("{n} = {}", output::cell(Some(v)))))
+        .collect();
+    if parts.is_empty() {
+        "-".into()
+    } else {
+        parts.join(", ")
+    }
 }
 
 fn fmt_list(v: &[f64]) -> String {

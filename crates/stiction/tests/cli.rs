@@ -154,6 +154,49 @@ fn every_shipped_scenario_simulates_and_parses_back() {
     }
 }
 
+/// The text output of `design` lists each structure's filter constants (MODEL.md symbols), the
+/// same values as the JSON `filters` to the 3 significant digits the table prints.
+#[test]
+fn design_text_lists_the_filter_constants() {
+    let f = scenarios_dir().join("reversal.toml");
+    let text = stdout_ok(bin().arg("design").arg(&f));
+    let js: Value =
+        serde_json::from_str(&stdout_ok(bin().arg("design").arg(&f).arg("--json"))).unwrap();
+    assert!(text.contains("filter (s)"));
+    let mut seen = 0;
+    for s in js["structures"].as_array().unwrap() {
+        let name = s["name"].as_str().unwrap();
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap();
+        for (key, sym) in [("tf1", "TF1"), ("tf2", "TF2"), ("teo", "Teo"), ("tf", "TF")] {
+            let tag = format!(" {sym} = ");
+            match s["filters"][key].as_f64() {
+                Some(v) => {
+                    let i = line
+                        .find(&tag)
+                        .unwrap_or_else(|| panic!("{name}: no {sym} in {line}"));
+                    let shown: f64 = line[i + tag.len()..]
+                        .split([' ', ','])
+                        .next()
+                        .unwrap()
+                        .parse()
+                        .unwrap();
+                    assert!(
+                        (shown - v).abs() <= 5e-3 * v.abs(),
+                        "{name} {sym}: {shown} vs {v}"
+                    );
+                    seen += 1;
+                }
+                None => assert!(!line.contains(&tag), "{name}: unexpected {sym} in {line}"),
+            }
+        }
+    }
+    // reversal.toml has every structure: TF1, TF2, Teo and the DOB's TF.
+    assert_eq!(seen, 4);
+}
+
 #[test]
 fn design_json_matches_the_schema() {
     for f in shipped() {
