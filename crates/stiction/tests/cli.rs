@@ -343,6 +343,59 @@ fn golden_main_table_of_the_builtin_study() {
     expect_test::expect_file!["golden/study.txt"].assert_eq(&table);
 }
 
+/// The README's study table (between its markers) is the golden main table, cell for cell, and
+/// its column legend the golden legend: the README cannot drift from what `compare` prints (the
+/// golden test above ties the golden file to the binary).
+#[test]
+fn readme_study_table_is_the_golden_main_table() {
+    let golden = include_str!("golden/study.txt");
+    let main = &golden[golden.rfind("main table (").expect("golden main table")..];
+    let mut lines = main.lines().skip(1);
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split("  ")
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .map(String::from)
+        .collect();
+    let mut golden_rows = vec![header];
+    let mut golden_legend = String::new();
+    for l in lines {
+        if let Some(rest) = l.strip_prefix("columns: ") {
+            golden_legend = rest.to_string();
+        } else if !l.starts_with("---") && !l.trim().is_empty() {
+            golden_rows.push(l.split_whitespace().map(String::from).collect());
+        }
+    }
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
+    let a = readme.find("<!-- study-table:begin -->").unwrap();
+    let b = readme.find("<!-- study-table:end -->").unwrap();
+    let block = &readme[a..b];
+    let readme_rows: Vec<Vec<String>> = block
+        .lines()
+        .filter(|l| l.starts_with('|') && !l.starts_with("|---"))
+        .map(|l| {
+            l.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect();
+    assert_eq!(
+        readme_rows, golden_rows,
+        "README study table != golden main table"
+    );
+    let legend = block
+        .lines()
+        .find_map(|l| l.strip_prefix("Columns (headline metric of each scenario): "))
+        .expect("README legend")
+        .replace("\\_", "_");
+    assert_eq!(legend, golden_legend);
+}
+
 /// Expected physics, independent of the snapshot: what each scenario is about shows in A.
 #[test]
 fn structure_a_shows_each_phenomenon() {
