@@ -16,7 +16,7 @@ use stiction_design::{
 };
 
 use crate::engine::{Engine, EngineConfig, Trace};
-use crate::error::SimError;
+use crate::error::{ParamError, SimError};
 use crate::friction::{Friction, FrictionModel};
 use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::plant::Plant;
@@ -146,88 +146,74 @@ fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     }
 }
 
-fn non_negative(field: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ScenarioError::invalid(field, ">= 0", v))
-    }
-}
+/// Sim-crate parameter names -> scenario-file keys (the one translation table). Friction
+/// parameters `friction.<model>.<name>` map to `friction.<name>` (`breakaway` is `static`),
+/// see [`Scenario::file_error`].
+const FILE_KEYS: [(&str, &str); 11] = [
+    ("plant.tm", "drive.tm"),
+    ("plant.tb", "drive.tb"),
+    ("plant.tei", "drive.tei"),
+    ("plant.torque_limit", "drive.torque_limit"),
+    ("plant.cogging.amplitude", "cogging.amplitude"),
+    ("plant.cogging.periods_per_unit", "cogging.periods"),
+    ("plant.cogging.phase", "cogging.phase"),
+    ("plant.load", "load"),
+    ("engine.sample_time", "drive.sample_time"),
+    ("engine.encoder_quantum", "drive.encoder_resolution"),
+    ("engine.noise.std_dev", "drive.noise"),
+];
 
-fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ScenarioError::invalid(field, "finite", v))
-    }
-}
-
-/// Validates a signal with the file's key names (`reference.amplitude`, ...).
-pub fn validate_signal(prefix: &str, s: &Signal) -> Result<(), ScenarioError> {
-    let k = |key: &str| format!("{prefix}.{key}");
-    match s {
-        Signal::Constant(v) => finite(&k("value"), *v),
-        Signal::Step { amplitude, start } => {
-            finite(&k("amplitude"), *amplitude)?;
-            non_negative(&k("start"), *start)
-        }
-        Signal::Ramp { slope, start } => {
-            finite(&k("slope"), *slope)?;
-            non_negative(&k("start"), *start)
-        }
-        Signal::Sine {
-            amplitude,
-            frequency_hz,
-            phase,
-            offset,
-        } => {
-            finite(&k("amplitude"), *amplitude)?;
-            positive(&k("frequency"), *frequency_hz)?;
-            finite(&k("phase"), *phase)?;
-            finite(&k("offset"), *offset)
-        }
-        Signal::Trapezoid {
-            distance,
-            max_speed,
-            acceleration,
-            start,
-        }
-        | Signal::TrapezoidSpeed {
-            distance,
-            max_speed,
-            acceleration,
-            start,
-        } => {
-            finite(&k("distance"), *distance)?;
-            positive(&k("max_speed"), *max_speed)?;
-            positive(&k("acceleration"), *acceleration)?;
-            non_negative(&k("start"), *start)
-        }
-        Signal::Table(points) => {
-            if points.is_empty() {
-                return Err(ScenarioError::Invalid {
-                    field: k("file"),
-                    constraint: "a table with at least one row".into(),
-                    value: "no rows".into(),
-                });
-            }
-            for (i, &(t, v)) in points.iter().enumerate() {
-                finite(&k("file time"), t)?;
-                finite(&k("file value"), v)?;
-                if i > 0 && t <= points[i - 1].0 {
-                    return Err(ScenarioError::Invalid {
-                        field: format!("{prefix}.file row {}", i + 1),
-                        constraint: "strictly increasing in time".into(),
-                        value: format!("t = {t} after t = {}", points[i - 1].0),
-                    });
-                }
-            }
-            Ok(())
-        }
-    }
-}
+/// Signal fields whose file key differs (a table's rows come from its `file`).
+const SIGNAL_FIELD_KEYS: [(&str, &str); 3] = [
+    ("frequency_hz", "frequency"),
+    ("time", "file"),
+    ("value", "file"),
+];
 
 impl Scenario {
+    /// A sim-crate [`ParamError`] as a [`ScenarioError::Invalid`] naming the file's key.
+    fn file_error(&self, e: ParamError) -> ScenarioError {
+        let param = match e.param.strip_prefix("friction.") {
+            Some(rest) => match rest.rsplit('.').next() {
+                Some("breakaway") => "friction.static".to_string(),
+                Some(name) => format!("friction.{name}"),
+                None => e.param.to_string(),
+            },
+            None => FILE_KEYS
+                .iter()
+                .find(|(sim, _)| *sim == e.param)
+                .map_or(e.param, |(_, key)| key)
+                .to_string(),
+        };
+        let field = match e.field {
+            Some(f) => {
+                let f = SIGNAL_FIELD_KEYS
+                    .iter()
+                    .find(|(sim, _)| *sim == f)
+                    .map_or(f, |(_, key)| key);
+                format!("{param}.{f}")
+            }
+            None => param,
+        };
+        let coulomb = match self.friction {
+            FrictionModel::Karnopp(k) => k.coulomb,
+            FrictionModel::Stribeck(s) => s.coulomb,
+            FrictionModel::LuGre(l) => l.curve.coulomb,
+            _ => 0.0,
+        };
+        match e.constraint {
+            ">= the Coulomb torque" => {
+                ScenarioError::invalid(field, format!(">= friction.coulomb ({coulomb})"), e.value)
+            }
+            "a non-empty table" => ScenarioError::Invalid {
+                field: format!("{field}.file"),
+                constraint: "a table with at least one row".into(),
+                value: "no rows".into(),
+            },
+            c => ScenarioError::invalid(field, c, e.value),
+        }
+    }
+
     /// The design model of the drive: `design_tm`, and the plant's `TB`, `Tei`, `T`.
     pub fn design_drive(&self) -> Drive {
         Drive {
@@ -266,10 +252,13 @@ impl Scenario {
                 value: format!("\"{}\"", self.headline),
             });
         }
-        positive("drive.tm", self.plant.tm)?;
-        positive("drive.tb", self.plant.tb)?;
-        positive("drive.tei", self.plant.tei)?;
-        positive("drive.sample_time", self.engine.sample_time)?;
+        // The sim crate's own rules (one set), errors renamed to the file's keys.
+        self.plant.validate().map_err(|e| self.file_error(e))?;
+        self.engine.validate().map_err(|e| self.file_error(e))?;
+        self.friction.validate().map_err(|e| self.file_error(e))?;
+        self.reference
+            .validate("reference")
+            .map_err(|e| self.file_error(e))?;
         positive("drive.tm (used for design)", self.design_tm)?;
         // The trace holds ~20 columns per sample: 1e6 samples are ~160 MB.
         if self.duration / self.engine.sample_time > 1e6 {
@@ -286,23 +275,6 @@ impl Scenario {
                 self.duration,
             ));
         }
-        if let Some(l) = self.plant.torque_limit {
-            positive("drive.torque_limit", l)?;
-        }
-        if let Some(q) = self.engine.encoder_quantum {
-            positive("drive.encoder_resolution", q)?;
-        }
-        if let Some(n) = self.engine.noise {
-            non_negative("drive.noise", n.std_dev)?;
-        }
-        if let Some(c) = &self.plant.cogging {
-            finite("cogging.amplitude", c.amplitude)?;
-            non_negative("cogging.periods", c.periods_per_unit)?;
-            finite("cogging.phase", c.phase)?;
-        }
-        validate_friction(&self.friction)?;
-        validate_signal("reference", &self.reference)?;
-        validate_signal("load", &self.plant.load)?;
         if self.structures.is_empty() {
             return Err(ScenarioError::Invalid {
                 field: "structure".into(),
@@ -437,46 +409,6 @@ impl Scenario {
     }
 }
 
-fn validate_friction(f: &FrictionModel) -> Result<(), ScenarioError> {
-    let levels = |ms: f64, mc: f64, kv: f64| -> Result<(), ScenarioError> {
-        non_negative("friction.coulomb", mc)?;
-        non_negative("friction.static", ms)?;
-        if ms < mc {
-            return Err(ScenarioError::invalid(
-                "friction.static",
-                format!(">= friction.coulomb ({mc})"),
-                ms,
-            ));
-        }
-        non_negative("friction.viscous", kv)
-    };
-    match f {
-        FrictionModel::None => Ok(()),
-        FrictionModel::CoulombViscous(c) => {
-            non_negative("friction.coulomb", c.coulomb)?;
-            non_negative("friction.viscous", c.viscous)
-        }
-        FrictionModel::Karnopp(k) => levels(k.breakaway, k.coulomb, k.viscous),
-        FrictionModel::Stribeck(s) => {
-            levels(s.breakaway, s.coulomb, s.viscous)?;
-            positive("friction.stribeck_speed", s.stribeck_speed)?;
-            positive("friction.exponent", s.exponent)
-        }
-        FrictionModel::LuGre(l) => {
-            // LuGre's viscous term is sigma2 (its Stribeck curve's own `viscous` is unused).
-            levels(l.curve.breakaway, l.curve.coulomb, l.curve.viscous)?;
-            non_negative("friction.sigma2", l.sigma2)?;
-            positive("friction.static", l.curve.breakaway)?;
-            // g(w) -> mC divides the bristle rate: LuGre needs mC > 0.
-            positive("friction.coulomb", l.curve.coulomb)?;
-            positive("friction.stribeck_speed", l.curve.stribeck_speed)?;
-            positive("friction.exponent", l.curve.exponent)?;
-            positive("friction.sigma0", l.sigma0)?;
-            non_negative("friction.sigma1", l.sigma1)
-        }
-    }
-}
-
 /// The result of one structure in one scenario.
 #[derive(Clone, Debug)]
 pub struct Run {
@@ -574,6 +506,109 @@ mod tests {
         let dup = s.structures[0].clone();
         s.structures.push(dup);
         assert!(s.validate().unwrap_err().to_string().contains("unique"));
+    }
+
+    /// The sim crate's validations, with every parameter renamed to the scenario file's key by the
+    /// one table (FILE_KEYS, SIGNAL_FIELD_KEYS, the friction rule): one case per entry.
+    #[test]
+    fn sim_validation_errors_name_the_file_keys() {
+        use crate::{Cogging, LuGre, Noise, Stribeck};
+        let check = |edit: &dyn Fn(&mut Scenario), want: &str| {
+            let mut s = default_step(0.001);
+            edit(&mut s);
+            assert_eq!(s.validate().unwrap_err().to_string(), want);
+        };
+        check(&|s| s.plant.tm = -1.0, "drive.tm must be > 0, got -1");
+        check(&|s| s.plant.tb = 0.0, "drive.tb must be > 0, got 0");
+        check(&|s| s.plant.tei = -2.0, "drive.tei must be > 0, got -2");
+        check(
+            &|s| s.plant.torque_limit = Some(-1.0),
+            "drive.torque_limit must be > 0, got -1",
+        );
+        check(
+            &|s| {
+                s.plant.cogging = Some(Cogging {
+                    amplitude: 0.01,
+                    periods_per_unit: f64::NAN,
+                    phase: 0.0,
+                })
+            },
+            "cogging.periods must be finite, got NaN",
+        );
+        check(
+            &|s| {
+                s.plant.load = Signal::Trapezoid {
+                    distance: 1.0,
+                    max_speed: 0.0,
+                    acceleration: 1.0,
+                    start: 0.0,
+                }
+            },
+            "load.max_speed must be > 0, got 0",
+        );
+        check(
+            &|s| s.engine.sample_time = 0.0,
+            "drive.sample_time must be > 0, got 0",
+        );
+        check(
+            &|s| s.engine.encoder_quantum = Some(0.0),
+            "drive.encoder_resolution must be > 0, got 0",
+        );
+        check(
+            &|s| {
+                s.engine.noise = Some(Noise {
+                    std_dev: -1.0,
+                    seed: 1,
+                })
+            },
+            "drive.noise must be >= 0, got -1",
+        );
+        check(
+            &|s| {
+                s.reference = Signal::Sine {
+                    amplitude: 1.0,
+                    frequency_hz: -1.0,
+                    phase: 0.0,
+                    offset: 0.0,
+                }
+            },
+            "reference.frequency must be >= 0, got -1",
+        );
+        check(
+            &|s| s.reference = Signal::Table(vec![]),
+            "reference.file must be a table with at least one row, got no rows",
+        );
+        check(
+            &|s| s.reference = Signal::Table(vec![(0.0, 0.0), (0.0, 1.0)]),
+            "reference.file must be strictly increasing, got 0",
+        );
+        check(
+            &|s| {
+                s.friction = FrictionModel::Stribeck(Stribeck {
+                    stribeck_speed: 0.0,
+                    ..Stribeck::default()
+                })
+            },
+            "friction.stribeck_speed must be > 0, got 0",
+        );
+        check(
+            &|s| {
+                s.friction = FrictionModel::LuGre(LuGre {
+                    sigma2: -1.0,
+                    ..LuGre::default()
+                })
+            },
+            "friction.sigma2 must be >= 0, got -1",
+        );
+        check(
+            &|s| {
+                s.friction = FrictionModel::CoulombViscous(crate::CoulombViscous {
+                    coulomb: -0.5,
+                    viscous: 0.0,
+                })
+            },
+            "friction.coulomb must be >= 0, got -0.5",
+        );
     }
 
     /// Friction off, a unit position step: the engine driving the cascade through the adapter
