@@ -437,6 +437,45 @@ fn structure_a_shows_each_phenomenon() {
     assert!(load["load_peak_deviation"].as_f64().unwrap() > 0.0);
 }
 
+/// The shipped position move is what its file says: within rated speed and torque (1.0 per-unit)
+/// for every structure, so the torque limit (set at rated) never clamps, and A stops within one
+/// encoder quantum (2e-6) of the target. Margins: the profile's own torque is TM TB a + friction =
+/// 0.1 * 7 + 0.079 = 0.78, measured peaks are 0.79..0.87, so 1.0 fails only if the scenario or the
+/// designs change materially; a clamped sample would read exactly 1.0 and fail `< 1.0`.
+#[test]
+fn position_move_stays_within_rated_speed_and_torque() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = tmp.path().join("o");
+    bin()
+        .arg("simulate")
+        .arg(scenarios_dir().join("position-move.toml"))
+        .arg("--out")
+        .arg(&o)
+        .assert()
+        .success();
+    let col = |h: &[String], name: &str| h.iter().position(|c| c == name).unwrap();
+    let mut n = 0;
+    for e in std::fs::read_dir(&o).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "csv") {
+            continue;
+        }
+        n += 1;
+        let (h, rows) = parse_csv(&p);
+        let (tr, w) = (col(&h, "torque_ref"), col(&h, "speed"));
+        let peak = |i: usize| rows.iter().map(|r| r[i].unwrap().abs()).fold(0.0, f64::max);
+        assert!(peak(tr) < 1.0, "{}: peak |m1R| {}", p.display(), peak(tr));
+        assert!(peak(w) < 1.0, "{}: peak |w| {}", p.display(), peak(w));
+        if p.file_name().unwrap() == "a.csv" {
+            let last = rows.last().unwrap();
+            let err = last[col(&h, "reference")].unwrap() - last[col(&h, "position")].unwrap();
+            assert!(err.abs() < 2e-6, "A ends {err} from the target");
+            assert_eq!(last[w].unwrap(), 0.0, "A is stuck at the end");
+        }
+    }
+    assert_eq!(n, 7, "one CSV per structure");
+}
+
 // ---- bad input: one test per class; message, exit code 2, and --out absent ----
 
 fn assert_bad(file_text: &str, expect: &[&str]) {
