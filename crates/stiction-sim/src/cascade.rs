@@ -4,7 +4,9 @@ use stiction_control::{Cascade, CascadeInput, CascadeOutput, CascadeState, Error
 
 use crate::engine::{Controller, Measurement};
 
-const BASE: [&str; 9] = [
+/// The breakdown channels, then both estimates: structure B+C reports all of them, A the first
+/// nine, B the first ten; C reports the nine and `disturbance_estimate` (`NAMES_C`).
+const NAMES: [&str; 11] = [
     "speed_ref",
     "speed_meas",
     "integral",
@@ -14,45 +16,20 @@ const BASE: [&str; 9] = [
     "unlimited",
     "output",
     "saturated",
-];
-const NAMES_A: [&str; 9] = BASE;
-const NAMES_B: [&str; 10] = [
-    BASE[0],
-    BASE[1],
-    BASE[2],
-    BASE[3],
-    BASE[4],
-    BASE[5],
-    BASE[6],
-    BASE[7],
-    BASE[8],
-    "accel_estimate",
-];
-const NAMES_C: [&str; 10] = [
-    BASE[0],
-    BASE[1],
-    BASE[2],
-    BASE[3],
-    BASE[4],
-    BASE[5],
-    BASE[6],
-    BASE[7],
-    BASE[8],
-    "disturbance_estimate",
-];
-const NAMES_BC: [&str; 11] = [
-    BASE[0],
-    BASE[1],
-    BASE[2],
-    BASE[3],
-    BASE[4],
-    BASE[5],
-    BASE[6],
-    BASE[7],
-    BASE[8],
     "accel_estimate",
     "disturbance_estimate",
 ];
+const BASE: usize = 9;
+const NAMES_C: [&str; 10] = {
+    let mut n = [""; 10];
+    let mut i = 0;
+    while i < BASE {
+        n[i] = NAMES[i];
+        i += 1;
+    }
+    n[BASE] = NAMES[BASE + 1];
+    n
+};
 
 /// A [`Cascade<f64>`] with its state, as an engine [`Controller`].
 ///
@@ -117,10 +94,10 @@ impl Controller for CascadeController {
 
     fn channels(&self) -> &[&'static str] {
         match (self.cascade.estimator.is_some(), self.cascade.dob.is_some()) {
-            (false, false) => &NAMES_A,
-            (true, false) => &NAMES_B,
+            (false, false) => &NAMES[..BASE],
+            (true, false) => &NAMES[..BASE + 1],
             (false, true) => &NAMES_C,
-            (true, true) => &NAMES_BC,
+            (true, true) => &NAMES,
         }
     }
 
@@ -137,8 +114,8 @@ impl Controller for CascadeController {
             o.pi.output,
             if o.pi.saturated { 1.0 } else { 0.0 },
         ];
-        out[..9].copy_from_slice(&base);
-        let mut j = 9;
+        out[..BASE].copy_from_slice(&base);
+        let mut j = BASE;
         if let Some(a) = o.accel_estimate {
             out[j] = a;
             j += 1;

@@ -140,7 +140,7 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
                 output::cell(g("km")),
                 output::cell(g("ka")),
                 output::cell(g("ts")),
-                filters(d),
+                output::filters(d),
                 format!("{:.5}", d.check.max_pole_magnitude),
                 output::cell(Some(d.check.least_damping)),
                 output::cell(g("noise_gain")),
@@ -184,19 +184,6 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
 }
 
 /// The structure's filter time constants as `TF1 = 0.002` (`-` for none), MODEL.md's symbols.
-fn filters(d: &stiction_design::Design) -> String {
-    let f = &d.filters;
-    let parts: Vec<String> = [("TF1", f.tf1), ("TF2", f.tf2), ("Teo", f.teo), ("TF", f.tf)]
-        .iter()
-        .filter_map(|(n, v)| v.map(|v| format!("{n} = {}", output::cell(Some(v)))))
-        .collect();
-    if parts.is_empty() {
-        "-".into()
-    } else {
-        parts.join(", ")
-    }
-}
-
 fn fmt_list(v: &[f64]) -> String {
     v.iter()
         .map(|x| format!("{x:.6e}"))

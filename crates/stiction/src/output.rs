@@ -202,6 +202,20 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
+/// The filter constants a design uses (`TF1 = 2.00e-3, ...`), `-` for none.
+pub fn filters(d: &Design) -> String {
+    let f = &d.filters;
+    let parts: Vec<String> = [("TF1", f.tf1), ("TF2", f.tf2), ("Teo", f.teo), ("TF", f.tf)]
+        .iter()
+        .filter_map(|(n, v)| v.map(|v| format!("{n} = {}", cell(Some(v)))))
+        .collect();
+    if parts.is_empty() {
+        "-".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
 /// Short numeric cell: 3 significant digits, `-` for `None`.
 pub fn cell(v: Option<f64>) -> String {
     match v {

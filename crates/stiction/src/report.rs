@@ -118,12 +118,6 @@ pub fn design_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
         .map(|r| {
             let d = &r.run.design;
             let t = &d.tuning;
-            let f = &d.filters;
-            let filt = [("TF", f.tf), ("TF1", f.tf1), ("TF2", f.tf2), ("Teo", f.teo)]
-                .iter()
-                .filter_map(|(n, v)| v.map(|v| format!("{n}={}", cell(Some(v)))))
-                .collect::<Vec<_>>()
-                .join(" ");
             vec![
                 r.run.structure.clone(),
                 cell(Some(t.te)),
@@ -132,7 +126,7 @@ pub fn design_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
                 cell(Some(t.km)),
                 cell(t.ka),
                 cell(Some(t.ts)),
-                if filt.is_empty() { "-".into() } else { filt },
+                crate::output::filters(d),
                 format!("{:.4}", d.check.max_pole_magnitude),
                 if d.forced {
                     "explicit gains".into()
