@@ -11,10 +11,11 @@
 //! - the observer's `Teo`: the smallest admissible one within [`OBSERVER_NOISE_RATIO`] of the ideal
 //!   estimator's noise gain (its poles do not move the loop's).
 
-use crate::analysis::LoopCheck;
-use crate::design::{DesignRequest, EstimatorKind, Filters, Structure, coefficients};
+use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
 use crate::error::DesignError;
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
+use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
+use crate::tuning::{coefficients, sum_of_small_time_constants};
 
 /// Damping demanded of a loop chosen by a default rule (stricter than the acceptance limit, so a
 /// default has a margin).
@@ -77,7 +78,7 @@ fn admissible(
     free: FreeParameter,
     damping: f64,
 ) -> Result<Option<Tuning>, DesignError> {
-    let ts = crate::design::sum_of_small_time_constants(&req.drive, req.structure, filters);
+    let ts = sum_of_small_time_constants(&req.drive, req.structure, filters);
     let tuning = match table_one(req.mode, optimum, req.drive.tm, req.drive.tb, ts, free) {
         Ok(t) => t,
         Err(DesignError::NegativeKm { .. }) => return Ok(None),
@@ -85,7 +86,7 @@ fn admissible(
     };
     let c = coefficients(&req.drive, req.structure, &tuning, filters, None)?;
     let cascade = c.cascade::<f64>()?;
-    let lp = crate::analysis::ClosedLoop::new(&req.drive, req.mode, &cascade)?;
+    let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
     let check = LoopCheck::of(&lp, damping)?;
     Ok(check.accepted.then_some(tuning))
 }
@@ -99,11 +100,8 @@ fn noise_gain(
 ) -> Result<f64, DesignError> {
     let c = coefficients(&req.drive, structure, tuning, filters, None)?;
     let cascade = c.cascade::<f64>()?;
-    let lp = crate::analysis::ClosedLoop::new(&req.drive, req.mode, &cascade)?;
-    lp.h2_norm(
-        crate::analysis::INPUT_NOISE,
-        crate::analysis::OUTPUT_TORQUE_REF,
-    )
+    let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
+    lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)
 }
 
 /// The observer's rule: for `n = 1, 2, ...`, `Km` as given (or the largest admissible at
@@ -154,7 +152,7 @@ fn low_frequency_stiffness(t: &Tuning) -> f64 {
 
 /// Resolves the filter constant and the free parameter of B (`free` is `FreeParameter::None` for
 /// A and C). Returns the filters and the free parameter to use.
-pub(crate) fn resolve(
+pub fn resolve(
     req: &DesignRequest,
     optimum: &DampingOptimum,
     min_damping: f64,

@@ -4,7 +4,7 @@ use nalgebra::{DMatrix, Matrix4};
 use stiction_control::{
     CascadeInput, CascadeState, DifferentiatorState, EstimatorInput, EstimatorState,
 };
-use stiction_design::analysis::{INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_TORQUE_REF};
+use stiction_design::closed_loop::{INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_TORQUE_REF};
 use stiction_design::discretize;
 use stiction_design::linalg::eigenvalues;
 use stiction_design::*;

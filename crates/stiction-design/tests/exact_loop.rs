@@ -2,9 +2,10 @@
 //! reference values of the damping optimum, H2 gain, poles, stiffness, bad inputs.
 
 use nalgebra::{Complex, DMatrix};
-use stiction_design::analysis::{
+use stiction_design::analysis::continuous_step;
+use stiction_design::closed_loop::{
     INPUT_LOAD, INPUT_NOISE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION, OUTPUT_SPEED,
-    OUTPUT_TORQUE_REF, continuous_step,
+    OUTPUT_TORQUE_REF,
 };
 use stiction_design::linalg::eigenvalues;
 use stiction_design::*;

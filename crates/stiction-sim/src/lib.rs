@@ -7,10 +7,8 @@ pub mod engine;
 pub mod error;
 pub mod friction;
 pub mod hybrid;
-pub mod metrics;
 mod ode;
 pub mod plant;
-pub mod scenario;
 pub mod signal;
 
 pub use cascade::CascadeController;

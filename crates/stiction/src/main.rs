@@ -1,12 +1,10 @@
 //! `stiction`: design, analysis, simulation and comparison of friction compensation in servo
 //! drives. See the repository README for the scenario file format, the commands and the metrics.
 
-mod exec;
-mod input;
 mod output;
 mod plot;
+mod progress;
 mod report;
-mod study;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,8 +12,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use exec::{Failure, run_all};
-use stiction_sim::scenario::{Scenario, slug};
+use progress::run_all;
+use stiction_workbench::{Failure, Scenario, export, input, slug, study};
 
 #[derive(Parser)]
 #[command(
@@ -113,19 +111,19 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
         .structures
         .iter()
         .zip(&designs)
-        .map(|(s, d)| output::design_json(&s.name, d))
+        .map(|(s, d)| export::design_json(&s.name, d))
         .collect();
     if json {
         let v = serde_json::json!({
             "scenario": sc.name,
-            "mode": output::mode_name(&sc),
+            "mode": export::mode_name(&sc),
             "structures": values,
         });
         let mut s = serde_json::to_string_pretty(&v).map_err(|e| Failure::Run(e.to_string()))?;
         s.push('\n');
         return print(&s);
     }
-    let mut s = format!("{} ({} mode)\n\n", sc.name, output::mode_name(&sc));
+    let mut s = format!("{} ({} mode)\n\n", sc.name, export::mode_name(&sc));
     let rows: Vec<Vec<String>> = sc
         .structures
         .iter()
@@ -265,7 +263,7 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
         ));
     }
     let js = serde_json::json!({
-        "scenarios": results.iter().map(output::scenario_json).collect::<Vec<_>>(),
+        "scenarios": results.iter().map(export::scenario_json).collect::<Vec<_>>(),
     });
     let mut js = serde_json::to_string_pretty(&js).map_err(|e| Failure::Run(e.to_string()))?;
     js.push('\n');

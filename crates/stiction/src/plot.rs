@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 use stiction_design::LoopMode;
 
-use crate::exec::ScenarioResult;
+use stiction_workbench::ScenarioResult;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -241,21 +241,22 @@ pub fn scenario_svg(sr: &ScenarioResult) -> Result<String, String> {
             LoopMode::Position => ("position a (p.u.)", "position a and reference aR"),
             LoopMode::Speed => ("speed w (p.u.)", "speed w and reference wR"),
         };
-        let named = |f: &dyn Fn(&crate::exec::StructureResult) -> &Vec<f64>, t0: f64, t1: f64| {
-            sr.structures
-                .iter()
-                .enumerate()
-                .map(|(i, r)| {
-                    let tr = &r.run.trace;
-                    (
-                        r.run.structure.clone(),
-                        colour(i),
-                        decimate(&tr.t, f(r), t0, t1, buckets),
-                        false,
-                    )
-                })
-                .collect::<Vec<_>>()
-        };
+        let named =
+            |f: &dyn Fn(&stiction_workbench::StructureResult) -> &Vec<f64>, t0: f64, t1: f64| {
+                sr.structures
+                    .iter()
+                    .enumerate()
+                    .map(|(i, r)| {
+                        let tr = &r.run.trace;
+                        (
+                            r.run.structure.clone(),
+                            colour(i),
+                            decimate(&tr.t, f(r), t0, t1, buckets),
+                            false,
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
         let tr0 = &sr.structures[0].run.trace;
         let mut s1 = vec![(
             "reference".to_string(),

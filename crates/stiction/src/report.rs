@@ -4,10 +4,11 @@
 use std::fmt::Write as _;
 
 use stiction_sim::FrictionModel;
-use stiction_sim::scenario::Scenario;
+use stiction_workbench::Scenario;
 
-use crate::exec::ScenarioResult;
-use crate::output::{MAIN_COLUMNS, cell, main_rows, mode_name};
+use crate::output::{MAIN_COLUMNS, cell, main_rows};
+use stiction_workbench::ScenarioResult;
+use stiction_workbench::export::{mode_name, num};
 
 /// The friction model in words with its parameters.
 pub fn friction_text(f: &FrictionModel) -> String {
@@ -53,15 +54,10 @@ pub fn setup_text(sc: &Scenario) -> String {
         let _ = write!(t, ", torque limit {l}");
     }
     if let Some(q) = sc.engine.encoder_quantum {
-        let _ = write!(t, ", encoder quantum {}", crate::output::num(q));
+        let _ = write!(t, ", encoder quantum {}", num(q));
     }
     if let Some(n) = sc.engine.noise {
-        let _ = write!(
-            t,
-            ", position noise {} (seed {})",
-            crate::output::num(n.std_dev),
-            n.seed
-        );
+        let _ = write!(t, ", position noise {} (seed {})", num(n.std_dev), n.seed);
     }
     if let Some(c) = sc.plant.cogging {
         let _ = write!(
@@ -276,7 +272,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
         // Every metric, for the record (definitions in the README).
         let mut h = vec!["structure"];
-        h.extend(stiction_sim::metrics::FIELD_NAMES);
+        h.extend(stiction_workbench::metrics::FIELD_NAMES);
         let rows: Vec<Vec<String>> = sr
             .structures
             .iter()

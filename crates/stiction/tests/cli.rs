@@ -137,7 +137,7 @@ fn every_shipped_scenario_simulates_and_parses_back() {
             }
             assert_eq!(
                 s["metrics"].as_object().unwrap().len(),
-                stiction_sim::metrics::FIELD_NAMES.len()
+                stiction_workbench::metrics::FIELD_NAMES.len()
             );
         }
         let svg = std::fs::read_dir(&out)
@@ -539,7 +539,7 @@ fn good_base_file_runs() {
             .arg(tmp.path().join("o")),
     );
     // The terminal lists every metric (not only the main table's), one line each, as in report.html.
-    for name in stiction_sim::metrics::FIELD_NAMES {
+    for name in stiction_workbench::metrics::FIELD_NAMES {
         assert!(
             text.lines()
                 .any(|l| l.split_whitespace().next() == Some(name)),

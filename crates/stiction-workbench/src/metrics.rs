@@ -9,8 +9,7 @@
 
 use stiction_design::LoopMode;
 
-use crate::engine::Trace;
-use crate::hybrid::FrictionMode;
+use stiction_sim::{FrictionMode, Trace};
 
 /// What the metrics need beyond the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]

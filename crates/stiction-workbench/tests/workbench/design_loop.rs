@@ -5,8 +5,8 @@
 //! closed-form slip path (friction off, step load) is exact up to rounding (the ZOH test asserts 1e-9
 //! relative against the matrix exponential), and both sides only add rounding.
 
-use crate::common::*;
-use stiction_design::analysis::{
+use crate::{max_abs, max_diff};
+use stiction_design::closed_loop::{
     INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION, OUTPUT_SPEED,
     OUTPUT_TORQUE, OUTPUT_TORQUE_REF,
 };

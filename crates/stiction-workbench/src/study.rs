@@ -1,8 +1,7 @@
 //! The built-in study: the shipped `scenarios/*.toml`, embedded at compile time.
 
-use stiction_sim::scenario::Scenario;
-
-use crate::input::{self, BadInput};
+use crate::input::{self, InputError};
+use crate::scenario::Scenario;
 
 /// `(file name, contents)` of every built-in scenario, in report order.
 pub const FILES: [(&str, &str); 6] = [
@@ -33,7 +32,7 @@ pub const FILES: [(&str, &str); 6] = [
 ];
 
 /// The built-in scenarios, validated.
-pub fn builtin() -> Result<Vec<Scenario>, BadInput> {
+pub fn builtin() -> Result<Vec<Scenario>, InputError> {
     FILES
         .iter()
         .map(|(name, src)| input::parse(&format!("scenarios/{name}"), src, None))

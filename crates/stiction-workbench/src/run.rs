@@ -1,13 +1,11 @@
 //! Running scenarios x structures in parallel (rayon), in a deterministic result order.
 
-use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
-use stiction_sim::metrics::Metrics;
-use stiction_sim::scenario::{Run, Scenario, ScenarioError};
+
+use crate::metrics::Metrics;
+use crate::scenario::{Run, Scenario, ScenarioError};
 
 /// Why a command failed: bad input (exit 2) or a failed run (exit 1).
 #[derive(Debug)]
@@ -36,8 +34,10 @@ impl Failure {
     }
 }
 
-impl From<crate::input::BadInput> for Failure {
-    fn from(e: crate::input::BadInput) -> Self {
+impl std::error::Error for Failure {}
+
+impl From<crate::input::InputError> for Failure {
+    fn from(e: crate::input::InputError) -> Self {
         Failure::Input(e.0)
     }
 }
@@ -80,39 +80,33 @@ fn one(sc: &Scenario, i: usize) -> Result<StructureResult, Failure> {
     Ok(StructureResult { run, metrics })
 }
 
-/// Runs every structure of every scenario, in parallel; results in input order. A progress bar
-/// appears on stderr only when it is a terminal and the work has taken more than a second.
+/// Runs every structure of every scenario, in parallel (rayon); results in input order, so the
+/// same input gives the same results whatever the thread count.
 pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure> {
+    run_all_with_progress(scenarios, &|_, _| {})
+}
+
+/// [`run_all`], calling `progress(done, total)` after each structure's run (from worker threads,
+/// in completion order) so that a front end can show progress.
+pub fn run_all_with_progress(
+    scenarios: Vec<Scenario>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<ScenarioResult>, Failure> {
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
         .flat_map(|(s, sc)| (0..sc.structures.len()).map(move |i| (s, i)))
         .collect();
-    let pb = ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::hidden());
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
-        pb.set_style(style);
-    }
-    let tty = std::io::stderr().is_terminal();
-    // The one-second delay can be shortened for tests (STICTION_PROGRESS_DELAY_MS).
-    let delay = std::env::var("STICTION_PROGRESS_DELAY_MS")
-        .ok()
-        .and_then(|v| v.parse::<u64>().ok())
-        .map_or(Duration::from_secs(1), Duration::from_millis);
-    let shown = AtomicBool::new(false);
-    let start = Instant::now();
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
     let results: Vec<Result<StructureResult, Failure>> = jobs
         .par_iter()
         .map(|&(s, i)| {
             let r = one(&scenarios[s], i);
-            if tty && !shown.load(Ordering::Relaxed) && start.elapsed() >= delay {
-                shown.store(true, Ordering::Relaxed);
-                pb.set_draw_target(ProgressDrawTarget::stderr());
-            }
-            pb.inc(1);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
         .collect();
-    pb.finish_and_clear();
     let mut it = results.into_iter();
     let mut out = Vec::with_capacity(scenarios.len());
     for sc in scenarios {

@@ -2,7 +2,7 @@
 //! structures to compare; and [`Scenario::run`], which designs each structure with
 //! `stiction-design` and simulates it with the [`Engine`] under the `stiction-control` cascade.
 //!
-//! A scenario file (TOML, parsed by the `stiction` binary) is turned into one `Scenario`; every
+//! A scenario file (TOML or JSON, parsed by [`crate::input`]) is turned into one `Scenario`; every
 //! constraint is checked once by [`Scenario::validate`], with errors named by the file's keys
 //! (`drive.tm must be > 0, got -1`). Everything downstream trusts it.
 //!
@@ -15,12 +15,12 @@ use stiction_design::{
     Design, DesignError, DesignRequest, Drive, LoopMode, Structure, design as run_design, evaluate,
 };
 
-use crate::engine::{Engine, EngineConfig, Trace};
-use crate::error::{ParamError, SimError};
-use crate::friction::{Friction, FrictionModel};
+use stiction_sim::{
+    CascadeController, Engine, EngineConfig, Friction, FrictionModel, ParamError, Plant, Signal,
+    SimError, Trace,
+};
+
 use crate::metrics::{self, Metrics, MetricsConfig};
-use crate::plant::Plant;
-use crate::signal::Signal;
 
 /// One structure to design and simulate.
 #[derive(Clone, Debug, PartialEq)]
@@ -368,7 +368,7 @@ impl Scenario {
         };
         let engine = Engine::new(self.plant.clone(), self.friction, self.engine)
             .map_err(|e| err(SimError::Param(e)))?;
-        let mut ctl = crate::CascadeController::try_new(design.cascade).map_err(|error| {
+        let mut ctl = CascadeController::try_new(design.cascade).map_err(|error| {
             ScenarioError::Controller {
                 structure: name.clone(),
                 error,
@@ -493,7 +493,7 @@ mod tests {
             "drive.tm must be > 0, got -1"
         );
         let mut s = default_step(0.001);
-        s.friction = FrictionModel::Karnopp(crate::Karnopp {
+        s.friction = FrictionModel::Karnopp(stiction_sim::Karnopp {
             breakaway: 0.05,
             coulomb: 0.07,
             viscous: 0.0,
@@ -512,7 +512,7 @@ mod tests {
     /// one table (FILE_KEYS, SIGNAL_FIELD_KEYS, the friction rule): one case per entry.
     #[test]
     fn sim_validation_errors_name_the_file_keys() {
-        use crate::{Cogging, LuGre, Noise, Stribeck};
+        use stiction_sim::{Cogging, LuGre, Noise, Stribeck};
         let check = |edit: &dyn Fn(&mut Scenario), want: &str| {
             let mut s = default_step(0.001);
             edit(&mut s);
@@ -602,7 +602,7 @@ mod tests {
         );
         check(
             &|s| {
-                s.friction = FrictionModel::CoulombViscous(crate::CoulombViscous {
+                s.friction = FrictionModel::CoulombViscous(stiction_sim::CoulombViscous {
                     coulomb: -0.5,
                     viscous: 0.0,
                 })

@@ -8,24 +8,26 @@ use stiction_design::{
     DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, Structure,
 };
 use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stribeck};
-use stiction_sim::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
 use stiction_sim::plant::{Cogging, Plant};
-use stiction_sim::scenario::{Scenario, StructureSpec};
 use stiction_sim::{EngineConfig, Noise, Signal};
 
-/// Bad input: the message says which key, which constraint, and where. Exit code 2.
-#[derive(Debug)]
-pub struct BadInput(pub String);
+use crate::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
+use crate::scenario::{Scenario, StructureSpec};
 
-impl std::fmt::Display for BadInput {
+/// Bad input: the message says which key, which constraint, and where (a front end reports it
+/// as bad input: exit code 2 on the command line).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)
     }
 }
-impl std::error::Error for BadInput {}
+impl std::error::Error for InputError {}
 
-fn bad(msg: impl Into<String>) -> BadInput {
-    BadInput(msg.into())
+fn bad(msg: impl Into<String>) -> InputError {
+    InputError(msg.into())
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -196,7 +198,7 @@ fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
     text
 }
 
-fn choose<'a>(field: &str, value: &str, options: &[&'a str]) -> Result<&'a str, BadInput> {
+fn choose<'a>(field: &str, value: &str, options: &[&'a str]) -> Result<&'a str, InputError> {
     if let Some(o) = options.iter().find(|o| **o == value) {
         return Ok(o);
     }
@@ -209,7 +211,7 @@ fn choose<'a>(field: &str, value: &str, options: &[&'a str]) -> Result<&'a str, 
     )))
 }
 
-fn not_for(field: &str, v: &Option<impl Sized>, what: &str) -> Result<(), BadInput> {
+fn not_for(field: &str, v: &Option<impl Sized>, what: &str) -> Result<(), InputError> {
     if v.is_some() {
         Err(bad(format!("{field} does not apply to {what}")))
     } else {
@@ -217,12 +219,12 @@ fn not_for(field: &str, v: &Option<impl Sized>, what: &str) -> Result<(), BadInp
     }
 }
 
-fn require(field: &str, v: Option<f64>, what: &str) -> Result<f64, BadInput> {
+fn require(field: &str, v: Option<f64>, what: &str) -> Result<f64, InputError> {
     v.ok_or_else(|| bad(format!("{field} is required for {what}")))
 }
 
 /// Reads a `time,value` CSV (an optional header line, comments with `#`).
-fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, BadInput> {
+fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("{field}: cannot read {}: {e}", path.display())))?;
     let mut out = Vec::new();
@@ -258,7 +260,7 @@ fn signal(
     base: Option<&Path>,
     mode: LoopMode,
     tb: f64,
-) -> Result<Signal, BadInput> {
+) -> Result<Signal, InputError> {
     let shape = r.shape.as_deref().unwrap_or("step");
     let shape = choose(
         &format!("{prefix}.shape"),
@@ -338,7 +340,7 @@ fn signal(
     })
 }
 
-fn to_f64_check(field: &str, v: f64, cond: bool, constraint: &str) -> Result<f64, BadInput> {
+fn to_f64_check(field: &str, v: f64, cond: bool, constraint: &str) -> Result<f64, InputError> {
     if v.is_finite() && cond {
         Ok(v)
     } else {
@@ -346,7 +348,7 @@ fn to_f64_check(field: &str, v: f64, cond: bool, constraint: &str) -> Result<f64
     }
 }
 
-fn structure_of(i: usize, s: &RawStructure) -> Result<Structure, BadInput> {
+fn structure_of(i: usize, s: &RawStructure) -> Result<Structure, InputError> {
     let p = format!("structure[{i}]");
     let kind = choose(
         &format!("{p}.kind"),
@@ -401,7 +403,7 @@ fn request(
     drive: Drive,
     mode: LoopMode,
     torque_limit: Option<f64>,
-) -> Result<DesignRequest, BadInput> {
+) -> Result<DesignRequest, InputError> {
     let p = format!("structure[{i}]");
     let st = structure_of(i, s)?;
     let mut req = DesignRequest::new(drive, mode, st);
@@ -510,20 +512,20 @@ fn request(
 }
 
 /// Parses and validates a scenario file's text. `base` is the directory for `table` files.
-pub fn parse(path_label: &str, src: &str, base: Option<&Path>) -> Result<Scenario, BadInput> {
+pub fn parse(path_label: &str, src: &str, base: Option<&Path>) -> Result<Scenario, InputError> {
     let raw: RawScenario =
         toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?;
     convert(&raw, base).map_err(|e| bad(format!("{path_label}: {}", e.0)))
 }
 
 /// Reads and validates a scenario file.
-pub fn load(path: &Path) -> Result<Scenario, BadInput> {
+pub fn load(path: &Path) -> Result<Scenario, InputError> {
     let src = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
     parse(&path.display().to_string(), &src, path.parent())
 }
 
-fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput> {
+fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputError> {
     let d = &raw.drive;
     let mode = match raw.reference.mode.as_deref() {
         None => LoopMode::Position,
@@ -667,7 +669,7 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput>
                     request: request(i + 1, s, ddrive, mode, torque_limit)?,
                 })
             })
-            .collect::<Result<Vec<_>, BadInput>>()?
+            .collect::<Result<Vec<_>, InputError>>()?
     };
     let m = raw.metrics.as_ref();
     let headline = match m.and_then(|m| m.headline.as_deref()) {
@@ -693,7 +695,7 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, BadInput>
     Ok(sc)
 }
 
-fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, BadInput> {
+fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, InputError> {
     let Some(f) = f else {
         return Ok(FrictionModel::Karnopp(Karnopp::default()));
     };

@@ -1,0 +1,411 @@
+//! The exact sampled-data loop of a cascade (friction off, no torque limit) and its check.
+//!
+//! The closed loop is built by probing the actual `Cascade::update` of `stiction-control` with unit
+//! vectors (the step is exactly linear without a torque limit) and composing it with the exact ZOH
+//! plant, so the model is the code that runs, not a re-derivation of it.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use stiction_control::{Cascade, CascadeInput, CascadeState};
+
+use crate::error::DesignError;
+use crate::linalg::{discrete_damping, discrete_lyapunov, eigenvalues};
+use crate::optimum::LoopMode;
+use crate::plant::Drive;
+
+/// Input index of the reference (`aR` in position mode, `wR` in speed mode, per-unit).
+pub const INPUT_REFERENCE: usize = 0;
+/// Input index of the load torque `m2` (per-unit; held over the interval).
+pub const INPUT_LOAD: usize = 1;
+/// Input index of the position-measurement noise `n` (`am[k] = a(kT) + n[k]`, per-unit).
+pub const INPUT_NOISE: usize = 2;
+/// Output index of the torque reference `m1R[k]`.
+pub const OUTPUT_TORQUE_REF: usize = 0;
+/// Output index of the motor torque `m1(kT)`.
+pub const OUTPUT_TORQUE: usize = 1;
+/// Output index of the speed `w(kT)`.
+pub const OUTPUT_SPEED: usize = 2;
+/// Output index of the measured speed `wm[k]` (eq. 1, what the controller sees, noise included).
+pub const OUTPUT_MEASURED_SPEED: usize = 3;
+/// Output index of the position `a(kT)` (position mode only).
+pub const OUTPUT_POSITION: usize = 4;
+
+/// Poles below this magnitude decay by 5x or more per sample and do not count for the damping
+/// criterion (their damping ratio is meaningless for the loop's behaviour).
+pub const SIGNIFICANT_POLE: f64 = 0.2;
+
+/// What one state of [`ClosedLoop`] holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    /// Plant motor torque `m1(kT)`.
+    MotorTorque,
+    /// Plant speed `w(kT)`.
+    Speed,
+    /// Plant position `a(kT)` (position mode only).
+    Position,
+    /// Entry `i` of `CascadeState::export`; `relative` = position-like and stored minus `a(kT)`
+    /// (speed mode).
+    Controller {
+        /// Index in the export order.
+        index: usize,
+        /// Held relative to `a(kT)` (speed mode, position-like entry).
+        relative: bool,
+    },
+}
+
+/// The exact discrete closed loop `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]` at the
+/// sampling instants, with inputs `u = (reference, load, noise)` and outputs
+/// `y = (m1R, m1, w, wm[, a])` (see the `INPUT_*` / `OUTPUT_*` indices).
+///
+/// State order: plant `m1, w` (then `a` in position mode), then the controller states in the order
+/// of `CascadeState::export` for this cascade. In speed mode the absolute position is removed by
+/// construction: `a` is not a state and every position-like controller entry (differentiator
+/// `am[k-1]`, biquad taps, observer position) is held relative to `a(kT)`; the loop is invariant
+/// under a common shift of all positions, so nothing is lost. [`ClosedLoop::state_vector`] maps a
+/// plant state and a `CascadeState` to `x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedLoop {
+    /// Loop mode.
+    pub mode: LoopMode,
+    /// Sampling time (s).
+    pub sample_time: f64,
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Input matrix (columns: reference, load, noise).
+    pub b: DMatrix<f64>,
+    /// Output matrix (rows: m1R, m1, w, wm[, a]).
+    pub c: DMatrix<f64>,
+    /// Feedthrough.
+    pub d: DMatrix<f64>,
+    /// Meaning of each state.
+    pub states: Vec<StateKind>,
+}
+
+struct Prober<'a> {
+    mode: LoopMode,
+    plant: crate::plant::ZohPlant,
+    cascade: &'a Cascade<f64>,
+    nc: usize,
+    position_like: [bool; CascadeState::<f64>::MAX_STATES],
+}
+
+impl Prober<'_> {
+    fn np(&self) -> usize {
+        match self.mode {
+            LoopMode::Speed => 2,
+            LoopMode::Position => 3,
+        }
+    }
+
+    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`.
+    /// Returns `(x_next, y)`.
+    fn step(&self, x: &[f64], u: [f64; 3]) -> (Vec<f64>, Vec<f64>) {
+        let np = self.np();
+        let (m1, w) = (x[0], x[1]);
+        let a = if np == 3 { x[2] } else { 0.0 };
+        let mut xc = [0.0; CascadeState::<f64>::MAX_STATES];
+        xc[..self.nc].copy_from_slice(&x[np..np + self.nc]);
+        // Speed mode: a = 0 in the reduced frame, so relative entries are absolute ones.
+        let mut st = CascadeState::default();
+        st.import(self.cascade, &xc[..self.nc]);
+        let am = a + u[INPUT_NOISE];
+        let out = self.cascade.update(
+            &mut st,
+            CascadeInput {
+                reference: u[INPUT_REFERENCE],
+                position: am,
+                // Ideal estimator: the measured acceleration torque m1 - m2 (friction off).
+                measured_accel_torque: m1 - u[INPUT_LOAD],
+            },
+        );
+        let m1r = out.output;
+        st.export(self.cascade, &mut xc[..self.nc]);
+        let p = &self.plant;
+        let xp = nalgebra::Vector3::new(m1, w, a);
+        let next = p.phi * xp + p.gamma_torque * m1r + p.gamma_load * u[INPUT_LOAD];
+        let mut xn = Vec::with_capacity(np + self.nc);
+        xn.push(next[0]);
+        xn.push(next[1]);
+        if np == 3 {
+            xn.push(next[2]);
+        }
+        for (i, v) in xc[..self.nc].iter().enumerate() {
+            let shift = if np == 2 && self.position_like[i] {
+                next[2]
+            } else {
+                0.0
+            };
+            xn.push(v - shift);
+        }
+        let mut y = vec![m1r, m1, w, out.speed_meas];
+        if np == 3 {
+            y.push(a);
+        }
+        (xn, y)
+    }
+}
+
+impl ClosedLoop {
+    /// Builds the exact closed loop of `cascade` (its torque limit is ignored: small-signal loop)
+    /// around the ZOH plant of `drive`.
+    pub fn new(drive: &Drive, mode: LoopMode, cascade: &Cascade<f64>) -> Result<Self, DesignError> {
+        drive.validate()?;
+        let mut cascade = *cascade;
+        cascade.pi.torque_limit = None;
+        match (&cascade.mode, mode) {
+            (stiction_control::Mode::Speed, LoopMode::Speed)
+            | (stiction_control::Mode::Position(_), LoopMode::Position) => {}
+            _ => {
+                return Err(DesignError::OutOfRange {
+                    field: "mode",
+                    value: f64::NAN,
+                    constraint: "the cascade's mode must match the analysed loop mode",
+                });
+            }
+        }
+        let nc = cascade.state_len();
+        let mut position_like = [false; CascadeState::<f64>::MAX_STATES];
+        CascadeState::default().position_like(&cascade, &mut position_like);
+        let pr = Prober {
+            mode,
+            plant: drive.zoh(),
+            cascade: &cascade,
+            nc,
+            position_like,
+        };
+        let np = pr.np();
+        let n = np + nc;
+        let ny = np + 2;
+        let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
+        if x0.iter().chain(&y0).any(|v| *v != 0.0) {
+            return Err(DesignError::Numerical(
+                "controller step is not linear (offset at zero)",
+            ));
+        }
+        let mut a = DMatrix::zeros(n, n);
+        let mut c = DMatrix::zeros(ny, n);
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            let (xn, y) = pr.step(&e, [0.0; 3]);
+            a.set_column(j, &DVector::from_vec(xn));
+            c.set_column(j, &DVector::from_vec(y));
+        }
+        let mut b = DMatrix::zeros(n, 3);
+        let mut d = DMatrix::zeros(ny, 3);
+        for j in 0..3 {
+            let mut u = [0.0; 3];
+            u[j] = 1.0;
+            let (xn, y) = pr.step(&vec![0.0; n], u);
+            b.set_column(j, &DVector::from_vec(xn));
+            d.set_column(j, &DVector::from_vec(y));
+        }
+        if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+            return Err(DesignError::Numerical("non-finite closed-loop matrix"));
+        }
+        let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
+        if np == 3 {
+            states.push(StateKind::Position);
+        }
+        for (index, &p) in position_like[..nc].iter().enumerate() {
+            states.push(StateKind::Controller {
+                index,
+                relative: np == 2 && p,
+            });
+        }
+        Ok(Self {
+            mode,
+            sample_time: drive.sample_time,
+            a,
+            b,
+            c,
+            d,
+            states,
+        })
+    }
+
+    /// Number of states.
+    pub fn order(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// The state vector `x` for a plant state `(m1, w, a)` and a controller state (primed or all
+    /// zero), in this loop's order (speed mode: position-like entries minus `a`).
+    pub fn state_vector(
+        &self,
+        cascade: &Cascade<f64>,
+        plant: [f64; 3],
+        controller: &CascadeState<f64>,
+    ) -> DVector<f64> {
+        let mut xc = [0.0; CascadeState::<f64>::MAX_STATES];
+        let nc = controller.export(cascade, &mut xc);
+        let mut pl = [false; CascadeState::<f64>::MAX_STATES];
+        controller.position_like(cascade, &mut pl);
+        let mut x = Vec::with_capacity(self.order());
+        x.push(plant[0]);
+        x.push(plant[1]);
+        let relative = self.mode == LoopMode::Speed;
+        if !relative {
+            x.push(plant[2]);
+        }
+        for i in 0..nc {
+            x.push(if relative && pl[i] {
+                xc[i] - plant[2]
+            } else {
+                xc[i]
+            });
+        }
+        DVector::from_vec(x)
+    }
+
+    /// Poles (eigenvalues of `A`) by balanced real Schur, sorted by decreasing `|z|`.
+    pub fn poles(&self) -> Result<Vec<Complex<f64>>, DesignError> {
+        eigenvalues(&self.a)
+    }
+
+    /// Simulates `n` samples from `x0` with the input sequence `u(k)`; returns the outputs `y[k]`.
+    pub fn simulate(
+        &self,
+        x0: &DVector<f64>,
+        n: usize,
+        mut u: impl FnMut(usize) -> [f64; 3],
+    ) -> Vec<DVector<f64>> {
+        let mut x = x0.clone();
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let uk = DVector::from_row_slice(&u(k));
+            out.push(&self.c * &x + &self.d * &uk);
+            x = &self.a * &x + &self.b * &uk;
+        }
+        out
+    }
+
+    /// Frequency response `y_out/u_in` at `z = exp(j w T)`.
+    pub fn frequency_response(
+        &self,
+        input: usize,
+        output: usize,
+        omega: f64,
+    ) -> Result<Complex<f64>, DesignError> {
+        let n = self.order();
+        let z = Complex::from_polar(1.0, omega * self.sample_time);
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let dij = if i == j { z } else { Complex::new(0.0, 0.0) };
+            dij - Complex::new(self.a[(i, j)], 0.0)
+        });
+        let bcol =
+            DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(self.b[(i, input)], 0.0));
+        let x = m
+            .lu()
+            .solve(&bcol)
+            .ok_or(DesignError::Numerical("frequency on a pole"))?;
+        let mut g = Complex::new(self.d[(output, input)], 0.0);
+        for i in 0..n {
+            g += x[i] * self.c[(output, i)];
+        }
+        Ok(g)
+    }
+
+    /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:
+    /// `sqrt(D^2 + b' Wo b)`, `Wo = A' Wo A + c' c` (discrete Lyapunov). For white noise of variance
+    /// `s^2` per sample at the input, the output's standard deviation is `s` times this.
+    pub fn h2_norm(&self, input: usize, output: usize) -> Result<f64, DesignError> {
+        let c = self.c.row(output).into_owned();
+        let q = c.transpose() * &c;
+        let wo = discrete_lyapunov(&self.a, &q)?;
+        let b = self.b.column(input).into_owned();
+        let dd = self.d[(output, input)];
+        let v = dd * dd + (b.transpose() * wo * &b)[(0, 0)];
+        if v.is_finite() && v >= 0.0 {
+            Ok(v.sqrt())
+        } else {
+            Err(DesignError::Numerical("negative or non-finite H2 norm"))
+        }
+    }
+}
+
+/// Stability and damping of the exact discrete loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopCheck {
+    /// Poles, sorted by decreasing `|z|`.
+    pub poles: Vec<Complex<f64>>,
+    /// Largest `|z|`.
+    pub max_pole_magnitude: f64,
+    /// Damping ratio of the dominant pole (largest `|z|`), from `s = ln(z)/T`.
+    pub dominant_damping: f64,
+    /// The dominant complex pair: its upper pole (largest `|z|` with `Im z > 0`), if any.
+    pub dominant_pair: Option<Complex<f64>>,
+    /// Damping ratio of `dominant_pair`.
+    pub dominant_pair_damping: Option<f64>,
+    /// Least damping ratio among the significant poles (`|z| >= SIGNIFICANT_POLE`).
+    pub least_damping: f64,
+    /// `|z|` of that least damped pole.
+    pub least_damped_magnitude: f64,
+    /// The acceptance limit used.
+    pub min_damping: f64,
+    /// `max_pole_magnitude < 1` and `least_damping >= min_damping`.
+    pub accepted: bool,
+}
+
+impl LoopCheck {
+    /// Evaluates the poles of `lp`.
+    pub fn of(lp: &ClosedLoop, min_damping: f64) -> Result<Self, DesignError> {
+        let poles = lp.poles()?;
+        let t = lp.sample_time;
+        let max_pole_magnitude = poles.first().map_or(0.0, |p| p.norm());
+        let dominant_damping = poles.first().map_or(1.0, |p| discrete_damping(*p, t));
+        let mut least_damping = 1.0;
+        let mut least_damped_magnitude = 0.0;
+        for p in &poles {
+            if p.norm() >= SIGNIFICANT_POLE {
+                let z = discrete_damping(*p, t);
+                if z < least_damping {
+                    least_damping = z;
+                    least_damped_magnitude = p.norm();
+                }
+            }
+        }
+        let dominant_pair = poles.iter().copied().find(|p| p.im > 0.0);
+        let dominant_pair_damping = dominant_pair.map(|p| discrete_damping(p, t));
+        let accepted = max_pole_magnitude < 1.0 && least_damping >= min_damping;
+        Ok(Self {
+            poles,
+            max_pole_magnitude,
+            dominant_damping,
+            dominant_pair,
+            dominant_pair_damping,
+            least_damping,
+            least_damped_magnitude,
+            min_damping,
+            accepted,
+        })
+    }
+
+    /// `Ok` when accepted, else the error saying why.
+    pub fn require(&self, structure: &str) -> Result<(), DesignError> {
+        if self.max_pole_magnitude >= 1.0 {
+            return Err(DesignError::Unstable {
+                structure: structure.to_string(),
+                max_pole_magnitude: self.max_pole_magnitude,
+            });
+        }
+        if self.least_damping < self.min_damping {
+            return Err(DesignError::PoorlyDamped {
+                structure: structure.to_string(),
+                damping: self.least_damping,
+                limit: self.min_damping,
+                pole_magnitude: self.least_damped_magnitude,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Builds the loop of `cascade` and checks it.
+pub fn check(
+    drive: &Drive,
+    mode: LoopMode,
+    cascade: &Cascade<f64>,
+    min_damping: f64,
+) -> Result<LoopCheck, DesignError> {
+    LoopCheck::of(&ClosedLoop::new(drive, mode, cascade)?, min_damping)
+}

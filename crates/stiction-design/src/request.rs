@@ -1,0 +1,282 @@
+//! What to design: the structure, the loop mode, the drive and the options, and the validation
+//! of a request. Stands on its own (no design, no analysis).
+
+use crate::error::{DesignError, finite, positive};
+use crate::optimum::{DampingOptimum, LoopMode};
+use crate::plant::Drive;
+
+/// How structure B estimates the acceleration torque `ma = m1 - mf - m2`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EstimatorKind {
+    /// Measured acceleration torque `mam` (the design assumption; a plant output).
+    Ideal,
+    /// (8) simple difference of the speed.
+    Difference,
+    /// (9) filtered difference of the speed, time constant `TF1`.
+    FilteredDifference,
+    /// (10) filtered double derivative of the position, time constant `TF2`.
+    DoubleDerivative,
+    /// (13) Luenberger observer with a disturbance state, time constant `Teo`.
+    Observer,
+}
+
+impl EstimatorKind {
+    /// All estimators, in the paper's order.
+    pub const ALL: [EstimatorKind; 5] = [
+        EstimatorKind::Ideal,
+        EstimatorKind::Difference,
+        EstimatorKind::FilteredDifference,
+        EstimatorKind::DoubleDerivative,
+        EstimatorKind::Observer,
+    ];
+
+    /// Short name (`ideal`, `difference`, `filtered-difference`, `double-derivative`, `observer`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            EstimatorKind::Ideal => "ideal",
+            EstimatorKind::Difference => "difference",
+            EstimatorKind::FilteredDifference => "filtered-difference",
+            EstimatorKind::DoubleDerivative => "double-derivative",
+            EstimatorKind::Observer => "observer",
+        }
+    }
+}
+
+/// The control structures of MODEL.md.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Structure {
+    /// A: P position + modified PI speed controller (`Km = 0`).
+    Standard,
+    /// B: A + acceleration-torque feedback `-Km mae` with the given estimator.
+    AccelerationFeedback(EstimatorKind),
+    /// C: A + disturbance observer (12) fed forward (`Km = 0`).
+    DisturbanceObserver,
+}
+
+impl Structure {
+    /// Every structure and estimator: A, B with each estimator, C.
+    pub const ALL: [Structure; 7] = [
+        Structure::Standard,
+        Structure::AccelerationFeedback(EstimatorKind::Ideal),
+        Structure::AccelerationFeedback(EstimatorKind::Difference),
+        Structure::AccelerationFeedback(EstimatorKind::FilteredDifference),
+        Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative),
+        Structure::AccelerationFeedback(EstimatorKind::Observer),
+        Structure::DisturbanceObserver,
+    ];
+
+    /// Name used in reports: `A`, `B/<estimator>`, `C`.
+    pub fn name(&self) -> String {
+        match self {
+            Structure::Standard => "A".into(),
+            Structure::AccelerationFeedback(e) => format!("B/{}", e.name()),
+            Structure::DisturbanceObserver => "C".into(),
+        }
+    }
+
+    fn label(&self) -> &'static str {
+        match self {
+            Structure::Standard => "A",
+            Structure::AccelerationFeedback(_) => "B",
+            Structure::DisturbanceObserver => "C",
+        }
+    }
+}
+
+/// Controller gains given by the user: bypass Table I. The exact loop is still analysed and the
+/// result is flagged in [`Design::check`] (never rejected: the user asked for these gains).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExplicitGains {
+    /// Integral time `TI` (s, > 0).
+    pub ti: f64,
+    /// Speed feedback gain `Kw` (>= 0).
+    pub kw: f64,
+    /// Acceleration feedback gain `Km` (>= 0; must be 0 without an estimator).
+    pub km: f64,
+    /// Position gain `Ka` (> 0; required in position mode, ignored in speed mode).
+    pub ka: Option<f64>,
+}
+
+/// What to design. `None` fields take the documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignRequest {
+    /// The plant.
+    pub drive: Drive,
+    /// Speed or position loop.
+    pub mode: LoopMode,
+    /// A, B (with an estimator) or C.
+    pub structure: Structure,
+    /// Damping ratios; default [`DampingOptimum::for_mode`] (D2 = 0.38 in position mode).
+    pub optimum: Option<DampingOptimum>,
+    /// B only: the free equivalent time constant `Te` (s); excludes `km`.
+    pub te: Option<f64>,
+    /// B only: the acceleration feedback gain `Km >= 0`; excludes `te`.
+    pub km: Option<f64>,
+    /// C only: DOB filter time constant `TF` (s).
+    pub tf: Option<f64>,
+    /// B with (9) only: filter time constant `TF1` (s).
+    pub tf1: Option<f64>,
+    /// B with (10) only: filter time constant `TF2` (s).
+    pub tf2: Option<f64>,
+    /// B with (13) only: observer time constant `Teo` (s).
+    pub teo: Option<f64>,
+    /// Explicit gains (bypass Table I; `te`/`km` must then be `None`).
+    pub gains: Option<ExplicitGains>,
+    /// Symmetric torque limit (per-unit) and anti-windup put into the cascade; the linear analysis
+    /// ignores them (it is the small-signal loop).
+    pub torque_limit: Option<f64>,
+    /// Smallest admissible damping of the exact discrete loop (see [`LoopCheck`]); default
+    /// [`DEFAULT_MIN_DAMPING`].
+    pub min_damping: Option<f64>,
+}
+
+/// Default acceptance: every significant pole of the exact discrete loop has a damping ratio of at
+/// least 0.3 (see [`LoopCheck`]).
+pub const DEFAULT_MIN_DAMPING: f64 = 0.3;
+
+impl DesignRequest {
+    /// A request with every option at its default.
+    pub fn new(drive: Drive, mode: LoopMode, structure: Structure) -> Self {
+        Self {
+            drive,
+            mode,
+            structure,
+            optimum: None,
+            te: None,
+            km: None,
+            tf: None,
+            tf1: None,
+            tf2: None,
+            teo: None,
+            gains: None,
+            torque_limit: None,
+            min_damping: None,
+        }
+    }
+}
+
+/// Filter constants actually used (s); `None` where the structure has no such filter.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Filters {
+    /// DOB filter `TF` (C).
+    pub tf: Option<f64>,
+    /// Filtered difference `TF1` (B/(9)).
+    pub tf1: Option<f64>,
+    /// Double-derivative filter `TF2` (B/(10)).
+    pub tf2: Option<f64>,
+    /// Observer time constant `Teo` (B/(13)).
+    pub teo: Option<f64>,
+}
+
+/// Checks every option of a request (values and applicability), naming the field.
+pub fn check_options(req: &DesignRequest) -> Result<(), DesignError> {
+    req.drive.validate()?;
+    let s = req.structure;
+    let label = s.label();
+    let is_b = matches!(s, Structure::AccelerationFeedback(_));
+    let na = |field| {
+        Err(DesignError::NotApplicable {
+            field,
+            structure: label,
+        })
+    };
+    if !is_b && req.te.is_some() {
+        return na("te");
+    }
+    if !is_b && req.km.is_some() {
+        return na("km");
+    }
+    if req.te.is_some() && req.km.is_some() {
+        return Err(DesignError::OutOfRange {
+            field: "km",
+            value: req.km.unwrap_or(f64::NAN),
+            constraint: "give either te or km, not both (each fixes the other)",
+        });
+    }
+    if req.tf.is_some() && s != Structure::DisturbanceObserver {
+        return na("tf");
+    }
+    if req.tf1.is_some() && s != Structure::AccelerationFeedback(EstimatorKind::FilteredDifference)
+    {
+        return na("tf1");
+    }
+    if req.tf2.is_some() && s != Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) {
+        return na("tf2");
+    }
+    if req.teo.is_some() && s != Structure::AccelerationFeedback(EstimatorKind::Observer) {
+        return na("teo");
+    }
+    for (field, v) in [
+        ("tf", req.tf),
+        ("tf1", req.tf1),
+        ("tf2", req.tf2),
+        ("teo", req.teo),
+    ] {
+        if let Some(v) = v {
+            positive(field, v)?;
+        }
+    }
+    if let Some(v) = req.te {
+        positive("te", v)?;
+    }
+    if let Some(v) = req.km {
+        finite("km", v)?;
+    }
+    if let Some(v) = req.torque_limit {
+        positive("torque_limit", v)?;
+    }
+    if let Some(v) = req.min_damping {
+        finite("min_damping", v)?;
+        if !(0.0..1.0).contains(&v) {
+            return Err(DesignError::OutOfRange {
+                field: "min_damping",
+                value: v,
+                constraint: "0 <= min_damping < 1",
+            });
+        }
+    }
+    if let Some(g) = req.gains {
+        if req.te.is_some() || req.km.is_some() {
+            return Err(DesignError::OutOfRange {
+                field: "gains",
+                value: f64::NAN,
+                constraint: "explicit gains exclude te and km",
+            });
+        }
+        positive("ti", g.ti)?;
+        finite("kw", g.kw)?;
+        if g.kw < 0.0 {
+            return Err(DesignError::OutOfRange {
+                field: "kw",
+                value: g.kw,
+                constraint: "kw >= 0",
+            });
+        }
+        finite("km", g.km)?;
+        if g.km < 0.0 {
+            return Err(DesignError::OutOfRange {
+                field: "km",
+                value: g.km,
+                constraint: "km >= 0",
+            });
+        }
+        if g.km > 0.0 && !is_b {
+            return na("km");
+        }
+        if req.mode == LoopMode::Position {
+            match g.ka {
+                Some(ka) => {
+                    positive("ka", ka)?;
+                }
+                None => {
+                    return Err(DesignError::OutOfRange {
+                        field: "ka",
+                        value: f64::NAN,
+                        constraint: "explicit gains in position mode need ka > 0",
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}

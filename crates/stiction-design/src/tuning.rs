@@ -1,0 +1,327 @@
+//! The design of one structure for given filter constants: `TS`, Table I (or explicit gains),
+//! the discretization of each estimator and the DOB, the `stiction-control` coefficients, and the
+//! resulting [`Design`]. No search: the defaults are chosen above it ([`crate::defaults`]).
+
+use stiction_control::{
+    AccelerationEstimator, AntiWindup, Biquad, Cascade, DisturbanceObserver, Mode, ModifiedPi,
+    Observer, PositionP, Real, SpeedDifferentiator,
+};
+
+use crate::closed_loop::{self, ClosedLoop, LoopCheck};
+use crate::discretize;
+use crate::error::DesignError;
+use crate::optimum::{
+    DampingOptimum, FreeParameter, LoopMode, Tuning, characteristic_polynomial, normalized,
+    table_one,
+};
+use crate::plant::Drive;
+use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
+
+/// Plain f64 coefficients of the cascade (converted to `Cascade<F>` by [`Coefficients::cascade`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    /// Position gain (position mode).
+    pub ka: Option<f64>,
+    /// `TB/T` of the speed differentiator (1).
+    pub tb_over_t: f64,
+    /// `T/TI`.
+    pub t_over_ti: f64,
+    /// `Kw`.
+    pub kw: f64,
+    /// `Km`.
+    pub km: f64,
+    /// Torque limit.
+    pub torque_limit: Option<f64>,
+    /// Estimator coefficients.
+    pub estimator: Option<EstimatorCoefficients>,
+    /// DOB `(pole, gain)`.
+    pub dob: Option<(f64, f64)>,
+}
+
+/// Estimator coefficients in f64.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per design; Copy matters more than size
+pub enum EstimatorCoefficients {
+    /// Ideal (measured).
+    Ideal,
+    /// (8): `TM/T`.
+    Difference {
+        /// `TM/T`.
+        tm_over_t: f64,
+    },
+    /// (9): pole and gain.
+    FilteredDifference {
+        /// `exp(-T/TF1)`.
+        pole: f64,
+        /// `TM (1 - pole)/T`.
+        gain: f64,
+    },
+    /// (10): biquad on the position.
+    DoubleDerivative {
+        /// Numerator `b0, b1, b2`.
+        b: [f64; 3],
+        /// Denominator `a1, a2` (`a0 = 1`).
+        a: [f64; 2],
+    },
+    /// (13): the observer.
+    Observer(discretize::ObserverDesign),
+}
+
+impl Coefficients {
+    /// The cascade in the precision `F` (validated by `stiction-control`).
+    pub fn cascade<F: Real>(&self) -> Result<Cascade<F>, DesignError> {
+        let f = F::from_f64;
+        let mode = match self.ka {
+            None => Mode::Speed,
+            Some(ka) => Mode::Position(PositionP::try_new(f(ka))?),
+        };
+        let estimator = self.estimator.map(|e| match e {
+            EstimatorCoefficients::Ideal => AccelerationEstimator::Ideal,
+            EstimatorCoefficients::Difference { tm_over_t } => AccelerationEstimator::Difference {
+                tm_over_t: f(tm_over_t),
+            },
+            EstimatorCoefficients::FilteredDifference { pole, gain } => {
+                AccelerationEstimator::FilteredDifference {
+                    pole: f(pole),
+                    gain: f(gain),
+                }
+            }
+            EstimatorCoefficients::DoubleDerivative { b, a } => {
+                AccelerationEstimator::DoubleDerivative(Biquad {
+                    b: b.map(f),
+                    a: a.map(f),
+                })
+            }
+            EstimatorCoefficients::Observer(o) => {
+                let phi: [[F; 4]; 4] =
+                    core::array::from_fn(|i| core::array::from_fn(|j| f(o.phi[(i, j)])));
+                let gamma: [F; 4] = core::array::from_fn(|i| f(o.gamma[i]));
+                let c: [F; 4] = core::array::from_fn(|i| f(o.c[i]));
+                let l: [F; 4] = core::array::from_fn(|i| f(o.l[i]));
+                let out: [F; 4] = core::array::from_fn(|i| f(o.out[i]));
+                AccelerationEstimator::Observer(Observer {
+                    n: 4,
+                    phi,
+                    gamma,
+                    c,
+                    l,
+                    out,
+                    out_u: f(o.out_u),
+                })
+            }
+        });
+        let dob = match self.dob {
+            Some((pole, gain)) => Some(DisturbanceObserver::try_new(f(pole), f(gain))?),
+            None => None,
+        };
+        let pi = ModifiedPi::try_new(
+            f(self.t_over_ti),
+            f(self.kw),
+            f(self.km),
+            self.torque_limit.map(f),
+            if self.torque_limit.is_some() {
+                AntiWindup::Clamp
+            } else {
+                AntiWindup::None
+            },
+        )?;
+        Ok(Cascade::try_new(
+            mode,
+            SpeedDifferentiator::try_new(f(self.tb_over_t))?,
+            pi,
+            estimator,
+            dob,
+        )?)
+    }
+}
+
+/// A finished design: Table I values, the filter constants, the coefficients, and the check of
+/// the exact discrete loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Design {
+    /// The request it answers (defaults filled in: see `optimum`, `filters`).
+    pub request: DesignRequest,
+    /// Damping ratios used.
+    pub optimum: DampingOptimum,
+    /// `Te, TI, Kw, Km, Ka, TS` (Table I, or the explicit gains with `te`/`ts` of the rule).
+    pub tuning: Tuning,
+    /// Filter constants used.
+    pub filters: Filters,
+    /// The coefficients handed to `stiction-control`.
+    pub coefficients: Coefficients,
+    /// The cascade in f64 (`coefficients.cascade::<f32>()` for the drive).
+    pub cascade: Cascade<f64>,
+    /// Equivalent continuous characteristic polynomial, eqs. (5)-(6), normalized to `A(0) = 1`,
+    /// ascending powers of `s`.
+    pub polynomial: Vec<f64>,
+    /// Damping-optimum target `A(s)` with the design's `Te`, ascending powers of `s`.
+    pub target: Vec<f64>,
+    /// Exact discrete loop check (poles, largest |z|, least damping).
+    pub check: LoopCheck,
+    /// `true` when the gains were given explicitly (then a failed check is reported, not an error).
+    pub forced: bool,
+}
+
+impl Design {
+    /// The cascade in single precision (for the drive's microcontroller).
+    pub fn cascade_f32(&self) -> Result<Cascade<f32>, DesignError> {
+        self.coefficients.cascade::<f32>()
+    }
+
+    /// Roots of the equivalent continuous polynomial (1/s).
+    pub fn continuous_poles(&self) -> Result<Vec<nalgebra::Complex<f64>>, DesignError> {
+        crate::linalg::roots(&self.polynomial)
+    }
+
+    /// The exact discrete closed loop of this design (state-space model, see [`ClosedLoop`]).
+    ///
+    /// [`ClosedLoop`]: crate::closed_loop::ClosedLoop
+    pub fn closed_loop(&self) -> Result<ClosedLoop, DesignError> {
+        ClosedLoop::new(&self.request.drive, self.request.mode, &self.cascade)
+    }
+
+    /// `true` when the exact loop passed the acceptance rule.
+    pub fn accepted(&self) -> bool {
+        self.check.accepted
+    }
+}
+
+/// Rule for `TS`: `T + Tei`, plus `TF1` for (9) and `TF2` for (10) (the filter's lag acts in the
+/// acceleration feedback path). The observer's `Teo`, the DOB's `TF`, and the unfiltered estimators
+/// add nothing. Chosen on the exact loop (README, "TS per structure and estimator").
+pub fn sum_of_small_time_constants(drive: &Drive, structure: Structure, filters: &Filters) -> f64 {
+    let base = drive.sample_time + drive.tei;
+    base + match structure {
+        Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => {
+            filters.tf1.unwrap_or(0.0)
+        }
+        Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => {
+            filters.tf2.unwrap_or(0.0)
+        }
+        _ => 0.0,
+    }
+}
+
+/// Builds the coefficients for given tuning and filters (no check).
+pub fn coefficients(
+    drive: &Drive,
+    structure: Structure,
+    tuning: &Tuning,
+    filters: &Filters,
+    torque_limit: Option<f64>,
+) -> Result<Coefficients, DesignError> {
+    let t = drive.sample_time;
+    let estimator = match structure {
+        Structure::AccelerationFeedback(kind) => Some(match kind {
+            EstimatorKind::Ideal => EstimatorCoefficients::Ideal,
+            EstimatorKind::Difference => EstimatorCoefficients::Difference {
+                tm_over_t: drive.tm / t,
+            },
+            EstimatorKind::FilteredDifference => {
+                let (pole, gain) =
+                    discretize::filtered_difference(drive.tm, t, filters.tf1.unwrap_or(f64::NAN))?;
+                EstimatorCoefficients::FilteredDifference { pole, gain }
+            }
+            EstimatorKind::DoubleDerivative => {
+                let (b, a) = discretize::double_derivative(
+                    drive.tm,
+                    drive.tb,
+                    t,
+                    filters.tf2.unwrap_or(f64::NAN),
+                )?;
+                EstimatorCoefficients::DoubleDerivative { b, a }
+            }
+            EstimatorKind::Observer => EstimatorCoefficients::Observer(discretize::observer(
+                drive,
+                filters.teo.unwrap_or(f64::NAN),
+                &DampingOptimum::SPEED,
+            )?),
+        }),
+        _ => None,
+    };
+    let dob = match structure {
+        Structure::DisturbanceObserver => Some(discretize::disturbance_observer(
+            drive.tm,
+            t,
+            filters.tf.unwrap_or(f64::NAN),
+        )?),
+        _ => None,
+    };
+    Ok(Coefficients {
+        ka: tuning.ka,
+        tb_over_t: drive.tb / t,
+        t_over_ti: t / tuning.ti,
+        kw: tuning.kw,
+        km: tuning.km,
+        torque_limit,
+        estimator,
+        dob,
+    })
+}
+
+/// Tunes one structure for the given damping ratios, filter constants and free parameter of B
+/// (`Te` or `Km`, see [`table_one`]): `TS`, Table I (or the request's explicit gains), the
+/// coefficients and the check of the exact discrete loop with `min_damping`.
+pub fn tune(
+    req: &DesignRequest,
+    optimum: DampingOptimum,
+    filters: Filters,
+    free: FreeParameter,
+    min_damping: f64,
+) -> Result<Design, DesignError> {
+    let ts = sum_of_small_time_constants(&req.drive, req.structure, &filters);
+    let order = match req.mode {
+        LoopMode::Speed => 3,
+        LoopMode::Position => 4,
+    };
+    let (tuning, forced) = match req.gains {
+        Some(g) => {
+            let te_rule = ts / optimum.ts_ratio(req.mode);
+            (
+                Tuning {
+                    te: te_rule,
+                    ti: g.ti,
+                    kw: g.kw,
+                    km: g.km,
+                    ka: match req.mode {
+                        LoopMode::Speed => None,
+                        LoopMode::Position => g.ka,
+                    },
+                    ts,
+                },
+                true,
+            )
+        }
+        None => (
+            table_one(req.mode, &optimum, req.drive.tm, req.drive.tb, ts, free)?,
+            false,
+        ),
+    };
+    let coefficients = coefficients(
+        &req.drive,
+        req.structure,
+        &tuning,
+        &filters,
+        req.torque_limit,
+    )?;
+    let cascade = coefficients.cascade::<f64>()?;
+    let polynomial = normalized(&characteristic_polynomial(
+        &tuning,
+        req.drive.tm,
+        req.drive.tb,
+    ));
+    let target = optimum.polynomial(tuning.te, order);
+    let check = closed_loop::check(&req.drive, req.mode, &cascade, min_damping)?;
+    Ok(Design {
+        request: *req,
+        optimum,
+        tuning,
+        filters,
+        coefficients,
+        cascade,
+        polynomial,
+        target,
+        check,
+        forced,
+    })
+}

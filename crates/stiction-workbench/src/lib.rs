@@ -1,0 +1,15 @@
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod export;
+pub mod input;
+pub mod metrics;
+pub mod run;
+pub mod scenario;
+pub mod study;
+
+pub use input::{InputError, load, parse};
+pub use metrics::{Metrics, MetricsConfig};
+pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
+pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};

@@ -1,0 +1,18 @@
+//! Integration tests of stiction-workbench: the engine against the design crate's exact discrete
+//! loop, allocation in the stepping loop, the scenario format and its schema, physical units.
+
+mod alloc;
+mod design_loop;
+
+/// Largest absolute value.
+pub fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// Largest absolute difference.
+pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}

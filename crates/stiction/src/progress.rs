@@ -1,0 +1,34 @@
+//! The progress bar of long runs: on stderr, only when it is a terminal and the work has taken
+//! more than a second (`STICTION_PROGRESS_DELAY_MS` shortens the delay; the tests use it).
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use stiction_workbench::{Failure, Scenario, ScenarioResult, run_all_with_progress};
+
+/// [`stiction_workbench::run_all`] with the progress bar.
+pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure> {
+    let total: usize = scenarios.iter().map(|s| s.structures.len()).sum();
+    let pb = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
+        pb.set_style(style);
+    }
+    let tty = std::io::stderr().is_terminal();
+    let delay = std::env::var("STICTION_PROGRESS_DELAY_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map_or(Duration::from_secs(1), Duration::from_millis);
+    let shown = AtomicBool::new(false);
+    let start = Instant::now();
+    let r = run_all_with_progress(scenarios, &|_, _| {
+        if tty && !shown.load(Ordering::Relaxed) && start.elapsed() >= delay {
+            shown.store(true, Ordering::Relaxed);
+            pb.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        pb.inc(1);
+    });
+    pb.finish_and_clear();
+    r
+}
