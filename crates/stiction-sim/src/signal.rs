@@ -171,6 +171,57 @@ impl Signal {
         }
     }
 
+    /// The same signal times `k` (a change of unit): every value, slope, amplitude, offset and
+    /// travel is multiplied by `k`, the times are kept. For a trapezoid, `distance`, `max_speed` and
+    /// `acceleration` scale together, so its switching times do not move.
+    pub fn scaled(&self, k: f64) -> Signal {
+        match self {
+            Signal::Constant(v) => Signal::Constant(v * k),
+            Signal::Step { amplitude, start } => Signal::Step {
+                amplitude: amplitude * k,
+                start: *start,
+            },
+            Signal::Ramp { slope, start } => Signal::Ramp {
+                slope: slope * k,
+                start: *start,
+            },
+            Signal::Sine {
+                amplitude,
+                frequency_hz,
+                phase,
+                offset,
+            } => Signal::Sine {
+                amplitude: amplitude * k,
+                frequency_hz: *frequency_hz,
+                phase: *phase,
+                offset: offset * k,
+            },
+            Signal::Trapezoid {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => Signal::Trapezoid {
+                distance: distance * k,
+                max_speed: max_speed * k,
+                acceleration: acceleration * k,
+                start: *start,
+            },
+            Signal::TrapezoidSpeed {
+                distance,
+                max_speed,
+                acceleration,
+                start,
+            } => Signal::TrapezoidSpeed {
+                distance: distance * k,
+                max_speed: max_speed * k,
+                acceleration: acceleration * k,
+                start: *start,
+            },
+            Signal::Table(rows) => Signal::Table(rows.iter().map(|&(t, v)| (t, v * k)).collect()),
+        }
+    }
+
     /// Value at time `t` (s).
     #[inline]
     pub fn value(&self, t: f64) -> f64 {
@@ -393,6 +444,49 @@ fn table_value(points: &[(f64, f64)], t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A change of unit: `scaled(k).value(t) = k value(t)` at every time (to rounding: one extra
+    /// multiplication, 4 ulp), with the breakpoints kept.
+    #[test]
+    fn scaled_signal_is_the_signal_times_k() {
+        let trapezoid = Signal::Trapezoid {
+            distance: 0.3,
+            max_speed: 0.9,
+            acceleration: 7.0,
+            start: 0.05,
+        };
+        for sig in [
+            Signal::Constant(0.2),
+            Signal::Step {
+                amplitude: -0.3,
+                start: 0.1,
+            },
+            Signal::Ramp {
+                slope: 0.7,
+                start: 0.02,
+            },
+            Signal::Sine {
+                amplitude: 0.4,
+                frequency_hz: 3.0,
+                phase: 0.3,
+                offset: 0.1,
+            },
+            trapezoid.clone(),
+            trapezoid.speed_profile(0.02),
+            Signal::Table(vec![(0.0, 0.0), (0.2, 1.0), (0.5, -0.5)]),
+        ] {
+            let k = 314.159;
+            let s = sig.scaled(k);
+            for i in 0..400 {
+                let t = i as f64 * 0.0017;
+                let (a, b) = (s.value(t), k * sig.value(t));
+                assert!(
+                    (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(k * 1e-300),
+                    "{sig:?} t={t}: {a} vs {b}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn trapezoid_derivative_matches_finite_difference_and_ends_at_distance() {

@@ -9,6 +9,7 @@ use stiction_design::{Design, LoopMode, analyze};
 
 use crate::run::{ScenarioResult, StructureResult};
 use crate::scenario::Scenario;
+use crate::units::Units;
 
 /// Number formatting shared by CSV and tables: shortest round-trip digits, exponent form for very
 /// small or large magnitudes. Deterministic.
@@ -38,14 +39,39 @@ pub const CSV_COLUMNS: [&str; 11] = [
     "disturbance_estimate",
 ];
 
-/// One CSV per structure, every sampling instant; empty cells where the structure has no estimate.
-pub fn csv(r: &StructureResult) -> String {
+/// Unit of each [`CSV_COLUMNS`] entry in a scenario's units.
+pub fn csv_units(sc: &Scenario) -> [&'static str; 11] {
+    let u = &sc.units;
+    let (p, w, m) = (u.position_unit(), u.speed_unit(), u.torque_unit());
+    let r = match sc.mode {
+        LoopMode::Position => p,
+        LoopMode::Speed => w,
+    };
+    ["s", r, p, w, w, m, m, m, m, m, m]
+}
+
+/// The CSV header: the column names, in an SI scenario each with its unit (`position [rev]`).
+pub fn csv_header(sc: &Scenario) -> String {
+    if sc.units.is_per_unit() {
+        return CSV_COLUMNS.join(",");
+    }
+    CSV_COLUMNS
+        .iter()
+        .zip(csv_units(sc))
+        .map(|(c, u)| format!("{c} [{u}]"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// One CSV per structure, every sampling instant, in the scenario's units; empty cells where the
+/// structure has no estimate.
+pub fn csv(sc: &Scenario, r: &StructureResult) -> String {
     let tr = &r.run.trace;
     // The estimate columns are found by name: the controller reports them only when they exist.
     let ae = tr.channel("accel_estimate");
     let de = tr.channel("disturbance_estimate");
     let mut s = String::with_capacity(tr.len() * 120);
-    s.push_str(&CSV_COLUMNS.join(","));
+    s.push_str(&csv_header(sc));
     s.push('\n');
     for k in 0..tr.len() {
         let _ = write!(
@@ -124,8 +150,10 @@ fn poles(v: impl Iterator<Item = (f64, f64)>) -> Value {
     Value::Array(v.map(|(re, im)| json!([re, im])).collect())
 }
 
-/// Design and analysis of one structure as JSON (`design --json`).
-pub fn design_json(name: &str, d: &Design) -> Value {
+/// Design and analysis of one structure as JSON (`design --json`), gains in the scenario's units
+/// ([`DesignUnits`]; an SI scenario also gets a `units` object naming them).
+pub fn design_json(name: &str, d: &Design, units: &Units) -> Value {
+    let k = DesignUnits::of(units, d.request.mode);
     let t = &d.tuning;
     let an = analyze(d).ok();
     let cpoles = match &an {
@@ -134,13 +162,13 @@ pub fn design_json(name: &str, d: &Design) -> Value {
             .map(|p| poles(p.iter().map(|p| (p.re, p.im))))
             .unwrap_or(Value::Null),
     };
-    json!({
+    let mut v = json!({
         "name": name,
         "structure": d.request.structure.name(),
         "te": t.te,
-        "ti": t.ti,
-        "kw": t.kw,
-        "ka": opt(t.ka),
+        "ti": t.ti * k.ti,
+        "kw": t.kw * k.kw,
+        "ka": opt(t.ka.map(|ka| ka * k.ka)),
         "km": t.km,
         "ts": t.ts,
         "filters": {
@@ -157,10 +185,97 @@ pub fn design_json(name: &str, d: &Design) -> Value {
         "least_damping": d.check.least_damping,
         "accepted": d.check.accepted,
         "explicit_gains": d.forced,
-        "noise_gain": opt(an.as_ref().map(|a| a.noise_gain)),
-        "stiffness_low_frequency": opt(an.as_ref().map(|a| a.stiffness.low_frequency)),
-        "stiffness_minimum": opt(an.as_ref().map(|a| a.stiffness.minimum)),
+        "noise_gain": opt(an.as_ref().map(|a| a.noise_gain * k.noise_gain)),
+        "stiffness_low_frequency": opt(an.as_ref().map(|a| a.stiffness.low_frequency * k.stiffness)),
+        "stiffness_minimum": opt(an.as_ref().map(|a| a.stiffness.minimum * k.stiffness)),
         "discrete_overshoot_percent": opt(an.as_ref().map(|a| a.step.overshoot_percent)),
         "discrete_settling_time": opt(an.as_ref().and_then(|a| a.step.settling_time_2pc)),
-    })
+    });
+    if !units.is_per_unit()
+        && let Some(o) = v.as_object_mut()
+    {
+        o.insert("units".into(), k.names());
+    }
+    v
+}
+
+/// Factors from the design's per-unit gains to the scenario's units, and the unit names.
+///
+/// With speed base `wn`, torque base `Mn` and `TB` (see [`crate::units`]): `Ka` in 1/s is
+/// `Ka_pu / TB`; `Kw` in torque per speed unit is `Kw_pu Mn / wn`; `TI` keeps the paper's form
+/// (the integral gain is `1/TI`, in torque per speed unit per s): `TI = TI_pu wn / Mn`; the noise
+/// gain (position noise to `m1R`) in torque per position unit is `Mn` times the per-unit one, the
+/// stiffness (load torque per position, or per speed in speed mode) `Mn` or `Mn / wn` times.
+/// Times (`Te`, `TS`, filters) and `Km` are the same in every unit system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignUnits {
+    /// Factor of `Ka`.
+    pub ka: f64,
+    /// Factor of `Kw`.
+    pub kw: f64,
+    /// Factor of `TI`.
+    pub ti: f64,
+    /// Factor of the noise gain.
+    pub noise_gain: f64,
+    /// Factor of the stiffness.
+    pub stiffness: f64,
+    units: Units,
+    mode: LoopMode,
+}
+
+impl DesignUnits {
+    /// The factors for a scenario's units and loop mode (all 1 in per-unit).
+    pub fn of(u: &Units, mode: LoopMode) -> Self {
+        if u.is_per_unit() {
+            return Self {
+                ka: 1.0,
+                kw: 1.0,
+                ti: 1.0,
+                noise_gain: 1.0,
+                stiffness: 1.0,
+                units: *u,
+                mode,
+            };
+        }
+        Self {
+            ka: 1.0 / u.tb(),
+            kw: u.torque_per_speed_out(),
+            ti: 1.0 / u.torque_per_speed_out(),
+            noise_gain: u.torque_out(),
+            stiffness: match mode {
+                LoopMode::Position => u.torque_out(),
+                LoopMode::Speed => u.torque_per_speed_out(),
+            },
+            units: *u,
+            mode,
+        }
+    }
+
+    /// Unit names of `ka`, `kw`, `ti`, `noise_gain`, `stiffness` (`-` where per-unit).
+    pub fn labels(&self) -> [String; 5] {
+        let u = &self.units;
+        if u.is_per_unit() {
+            return ["-".into(), "-".into(), "s".into(), "-".into(), "-".into()];
+        }
+        let (p, w, m) = (u.position_unit(), u.speed_unit(), u.torque_unit());
+        [
+            "1/s".into(),
+            format!("{m}/({w})"),
+            format!("s ({w})/({m})"),
+            format!("{m}/{p}"),
+            match self.mode {
+                LoopMode::Position => format!("{m}/{p}"),
+                LoopMode::Speed => format!("{m}/({w})"),
+            },
+        ]
+    }
+
+    fn names(&self) -> Value {
+        let [ka, kw, ti, noise, stiffness] = self.labels();
+        let u = &self.units;
+        json!({
+            "position": u.position_unit(), "speed": u.speed_unit(), "torque": u.torque_unit(),
+            "ka": ka, "kw": kw, "ti": ti, "noise_gain": noise, "stiffness": stiffness,
+        })
+    }
 }

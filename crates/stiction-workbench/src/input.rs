@@ -1,6 +1,7 @@
 //! Scenario files: the raw TOML form (serde, unknown keys rejected with the nearest valid key
 //! suggested), and its conversion into one validated [`Scenario`].
 
+use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
@@ -13,6 +14,7 @@ use stiction_sim::{EngineConfig, Noise, Signal};
 
 use crate::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
 use crate::scenario::{Scenario, StructureSpec};
+use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
 
 /// Bad input: the message says which key, which constraint, and where (a front end reports it
 /// as bad input: exit code 2 on the command line).
@@ -43,6 +45,7 @@ struct RawScenario {
     load: Option<RawSignal>,
     cogging: Option<RawCogging>,
     metrics: Option<RawMetrics>,
+    units: Option<RawUnits>,
     #[serde(default, rename = "structure")]
     structures: Vec<RawStructure>,
 }
@@ -66,6 +69,18 @@ struct RawDrive {
     rated_speed: Option<f64>,
     peak_torque: Option<f64>,
     encoder_counts: Option<f64>,
+    // linear SI form
+    mass: Option<f64>,
+    rated_force: Option<f64>,
+    force_limit: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawUnits {
+    system: Option<String>,
+    position: Option<String>,
+    speed: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -534,66 +549,11 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputErro
             _ => LoopMode::Position,
         },
     };
-    // Physical-units form: TM = J wn / Mn, TB = 60 / n (one revolution is the position base),
-    // encoder quantum 1 / counts, torque limit peak / rated.
-    let physical = d.inertia.is_some() || d.rated_torque.is_some() || d.rated_speed.is_some();
-    let (tm, tb) = if physical {
-        not_for(
-            "drive.tm",
-            &d.tm,
-            "the physical-units form (inertia, rated_torque, rated_speed)",
-        )?;
-        not_for(
-            "drive.tb",
-            &d.tb,
-            "the physical-units form (TB = 60 s / rated_speed)",
-        )?;
-        let what = "the physical-units form";
-        let j = require("drive.inertia", d.inertia, what)?;
-        let mn = require("drive.rated_torque", d.rated_torque, what)?;
-        let n = require("drive.rated_speed", d.rated_speed, what)?;
-        to_f64_check("drive.inertia", j, j > 0.0, "> 0 (kg m^2)")?;
-        to_f64_check("drive.rated_torque", mn, mn > 0.0, "> 0 (N m)")?;
-        to_f64_check("drive.rated_speed", n, n > 0.0, "> 0 (rpm)")?;
-        let wn = n * std::f64::consts::TAU / 60.0;
-        (j * wn / mn, 60.0 / n)
+    let units = units_of(raw.units.as_ref(), d)?;
+    let (tm, tb, torque_limit, quantum) = if units.is_per_unit() {
+        per_unit_drive(d)?
     } else {
-        not_for(
-            "drive.peak_torque",
-            &d.peak_torque,
-            "the per-unit form (use torque_limit)",
-        )?;
-        not_for(
-            "drive.encoder_counts",
-            &d.encoder_counts,
-            "the per-unit form (use encoder_resolution)",
-        )?;
-        (d.tm.unwrap_or(0.1), d.tb.unwrap_or(1.0))
-    };
-    if let Some(p) = d.peak_torque {
-        // Checked here, in the file's own unit: the derived drive.torque_limit is not a key the user wrote.
-        to_f64_check("drive.peak_torque", p, p > 0.0, "> 0 (N m)")?;
-    }
-    let torque_limit = match (d.torque_limit, d.peak_torque) {
-        (Some(_), Some(_)) => {
-            return Err(bad(
-                "give drive.torque_limit or drive.peak_torque, not both",
-            ));
-        }
-        (Some(l), None) => Some(l),
-        (None, Some(p)) => Some(p / d.rated_torque.unwrap_or(1.0)),
-        (None, None) => None,
-    };
-    let quantum = match (d.encoder_resolution, d.encoder_counts) {
-        (Some(_), Some(_)) => {
-            return Err(bad(
-                "give drive.encoder_resolution or drive.encoder_counts, not both",
-            ));
-        }
-        (Some(0.0), None) => None,
-        (Some(q), None) => Some(q),
-        (None, Some(c)) => Some(1.0 / to_f64_check("drive.encoder_counts", c, c >= 1.0, ">= 1")?),
-        (None, None) => None,
+        si_drive(d, &units)?
     };
     let tm_error = d.tm_error.unwrap_or(0.0);
     to_f64_check("drive.tm_error", tm_error, tm_error > -1.0, "> -1")?;
@@ -616,19 +576,27 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputErro
         noise,
         ..EngineConfig::default()
     };
-    let friction = friction(raw.friction.as_ref(), tm)?;
+    let friction = friction(raw.friction.as_ref(), tm, &units)?;
     not_for(
         "load.mode",
         &raw.load.as_ref().and_then(|l| l.mode.as_ref()),
         "[load]",
     )?;
-    let reference = signal("reference", &raw.reference, base, mode, tb)?;
-    let load = match &raw.load {
+    let mut reference = signal("reference", &raw.reference, base, mode, tb)?;
+    let mut load = match &raw.load {
         Some(l) => signal("load", l, base, LoopMode::Position, tb)?,
         None => Signal::Constant(0.0),
     };
+    if !units.is_per_unit() {
+        // Positions are per-unit already (the base is one position unit); speeds and torques
+        // are divided by their bases. A speed-mode trapezoid is given as a position profile.
+        if mode == LoopMode::Speed && !matches!(reference, Signal::TrapezoidSpeed { .. }) {
+            reference = reference.scaled(1.0 / units.speed_base);
+        }
+        load = load.scaled(1.0 / units.torque_base);
+    }
     let cogging = raw.cogging.as_ref().map(|c| Cogging {
-        amplitude: c.amplitude,
+        amplitude: units.torque_in(c.amplitude),
         periods_per_unit: c.periods,
         phase: c.phase.unwrap_or(0.0),
     });
@@ -688,14 +656,268 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputErro
         structures,
         description: raw.description.clone().unwrap_or_default(),
         window_start: m.and_then(|m| m.window_start).unwrap_or(0.5 * raw.duration),
-        stick_speed: m.and_then(|m| m.stick_speed).unwrap_or(DEFAULT_STICK_SPEED),
+        stick_speed: m
+            .and_then(|m| m.stick_speed)
+            .unwrap_or(DEFAULT_STICK_SPEED * units.speed_out()),
         headline,
+        units,
     };
     sc.validate().map_err(|e| bad(e.to_string()))?;
     Ok(sc)
 }
 
-fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, InputError> {
+/// The drive of a per-unit scenario: `tm`, `tb`, or the physical-units form (TM = J wn / Mn,
+/// TB = 60 / n: one revolution is the position base, encoder quantum 1 / counts, torque limit
+/// peak / rated). Returns `(TM, TB, torque limit, encoder quantum)`.
+fn per_unit_drive(d: &RawDrive) -> Result<(f64, f64, Option<f64>, Option<f64>), InputError> {
+    for (key, v) in [
+        ("mass", d.mass),
+        ("rated_force", d.rated_force),
+        ("force_limit", d.force_limit),
+    ] {
+        not_for(
+            &format!("drive.{key}"),
+            &v,
+            "a per-unit scenario (the linear SI form needs [units] system = \"linear\")",
+        )?;
+    }
+    let physical = d.inertia.is_some() || d.rated_torque.is_some() || d.rated_speed.is_some();
+    let (tm, tb) = if physical {
+        not_for(
+            "drive.tm",
+            &d.tm,
+            "the physical-units form (inertia, rated_torque, rated_speed)",
+        )?;
+        not_for(
+            "drive.tb",
+            &d.tb,
+            "the physical-units form (TB = 60 s / rated_speed)",
+        )?;
+        let what = "the physical-units form";
+        let j = require("drive.inertia", d.inertia, what)?;
+        let mn = require("drive.rated_torque", d.rated_torque, what)?;
+        let n = require("drive.rated_speed", d.rated_speed, what)?;
+        to_f64_check("drive.inertia", j, j > 0.0, "> 0 (kg m^2)")?;
+        to_f64_check("drive.rated_torque", mn, mn > 0.0, "> 0 (N m)")?;
+        to_f64_check("drive.rated_speed", n, n > 0.0, "> 0 (rpm)")?;
+        let wn = n * std::f64::consts::TAU / 60.0;
+        (j * wn / mn, 60.0 / n)
+    } else {
+        not_for(
+            "drive.peak_torque",
+            &d.peak_torque,
+            "the per-unit form (use torque_limit)",
+        )?;
+        not_for(
+            "drive.encoder_counts",
+            &d.encoder_counts,
+            "the per-unit form (use encoder_resolution)",
+        )?;
+        (d.tm.unwrap_or(0.1), d.tb.unwrap_or(1.0))
+    };
+    if let Some(p) = d.peak_torque {
+        // Checked here, in the file's own unit: the derived drive.torque_limit is not a key the user wrote.
+        to_f64_check("drive.peak_torque", p, p > 0.0, "> 0 (N m)")?;
+    }
+    let torque_limit = match (d.torque_limit, d.peak_torque) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give drive.torque_limit or drive.peak_torque, not both",
+            ));
+        }
+        (Some(l), None) => Some(l),
+        (None, Some(p)) => Some(p / d.rated_torque.unwrap_or(1.0)),
+        (None, None) => None,
+    };
+    let quantum = match (d.encoder_resolution, d.encoder_counts) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give drive.encoder_resolution or drive.encoder_counts, not both",
+            ));
+        }
+        (Some(0.0), None) => None,
+        (Some(q), None) => Some(q),
+        (None, Some(c)) => Some(1.0 / to_f64_check("drive.encoder_counts", c, c >= 1.0, ">= 1")?),
+        (None, None) => None,
+    };
+    Ok((tm, tb, torque_limit, quantum))
+}
+
+/// `[units]`: the unit system and its bases (`rated_speed`, `rated_torque` / `rated_force`).
+fn units_of(u: Option<&RawUnits>, d: &RawDrive) -> Result<Units, InputError> {
+    let Some(u) = u else {
+        return Ok(Units::PER_UNIT);
+    };
+    let system = choose(
+        "units.system",
+        u.system.as_deref().unwrap_or("per-unit"),
+        &["per-unit", "rotary", "linear"],
+    )?;
+    let what = format!("units.system = \"{system}\"");
+    let system = match system {
+        "per-unit" => {
+            not_for("units.position", &u.position, &what)?;
+            not_for("units.speed", &u.speed, &what)?;
+            return Ok(Units::PER_UNIT);
+        }
+        "rotary" => UnitSystem::Rotary {
+            position: match choose(
+                "units.position",
+                u.position.as_deref().unwrap_or("rad"),
+                &["rad", "rev"],
+            )? {
+                "rev" => RotaryPosition::Rev,
+                _ => RotaryPosition::Rad,
+            },
+            speed: match choose(
+                "units.speed",
+                u.speed.as_deref().unwrap_or("rad/s"),
+                &["rad/s", "rpm"],
+            )? {
+                "rpm" => RotarySpeed::Rpm,
+                _ => RotarySpeed::RadPerSecond,
+            },
+        },
+        _ => {
+            choose(
+                "units.position",
+                u.position.as_deref().unwrap_or("m"),
+                &["m"],
+            )?;
+            choose("units.speed", u.speed.as_deref().unwrap_or("m/s"), &["m/s"])?;
+            UnitSystem::Linear
+        }
+    };
+    let probe = Units {
+        system,
+        speed_base: 1.0,
+        torque_base: 1.0,
+    };
+    let (torque_key, torque) = match system {
+        UnitSystem::Linear => ("drive.rated_force", d.rated_force),
+        _ => ("drive.rated_torque", d.rated_torque),
+    };
+    let torque_base = require(torque_key, torque, &what)?;
+    to_f64_check(
+        torque_key,
+        torque_base,
+        torque_base > 0.0,
+        &format!("> 0 ({})", probe.torque_unit()),
+    )?;
+    let speed_base = require("drive.rated_speed", d.rated_speed, &what)?;
+    to_f64_check(
+        "drive.rated_speed",
+        speed_base,
+        speed_base > 0.0,
+        &format!("> 0 ({})", probe.speed_unit()),
+    )?;
+    Ok(Units {
+        system,
+        speed_base,
+        torque_base,
+    })
+}
+
+/// The drive of an SI scenario: inertia (mass), the bases, the limit, the encoder, all in the
+/// file's units. Returns `(TM, TB, torque limit, encoder quantum)` in per-unit.
+fn si_drive(d: &RawDrive, u: &Units) -> Result<(f64, f64, Option<f64>, Option<f64>), InputError> {
+    let linear = u.system == UnitSystem::Linear;
+    let what = if linear {
+        "units.system = \"linear\""
+    } else {
+        "units.system = \"rotary\""
+    };
+    for (key, v) in [("tm", d.tm), ("tb", d.tb), ("peak_torque", d.peak_torque)] {
+        let hint = match key {
+            "tm" => " (give the inertia or mass)",
+            "tb" => " (TB follows from the position unit and rated_speed)",
+            _ => " (use the limit in N m or N)",
+        };
+        not_for(&format!("drive.{key}"), &v, &format!("{what}{hint}"))?;
+    }
+    let (inertia_key, inertia, limit_key, limit) = if linear {
+        for (key, v) in [
+            ("inertia", d.inertia),
+            ("rated_torque", d.rated_torque),
+            ("torque_limit", d.torque_limit),
+            ("encoder_counts", d.encoder_counts),
+        ] {
+            not_for(
+                &format!("drive.{key}"),
+                &v,
+                &format!(
+                    "{what} (linear keys: mass, rated_force, force_limit, encoder_resolution)"
+                ),
+            )?;
+        }
+        ("drive.mass", d.mass, "drive.force_limit", d.force_limit)
+    } else {
+        for (key, v) in [
+            ("mass", d.mass),
+            ("rated_force", d.rated_force),
+            ("force_limit", d.force_limit),
+        ] {
+            not_for(
+                &format!("drive.{key}"),
+                &v,
+                &format!("{what} (rotary keys: inertia, rated_torque, torque_limit)"),
+            )?;
+        }
+        (
+            "drive.inertia",
+            d.inertia,
+            "drive.torque_limit",
+            d.torque_limit,
+        )
+    };
+    let j = require(inertia_key, inertia, what)?;
+    to_f64_check(
+        inertia_key,
+        j,
+        j > 0.0,
+        if linear { "> 0 (kg)" } else { "> 0 (kg m^2)" },
+    )?;
+    let limit = match limit {
+        Some(l) => Some(u.torque_in(to_f64_check(
+            limit_key,
+            l,
+            l > 0.0,
+            &format!("> 0 ({})", u.torque_unit()),
+        )?)),
+        None => None,
+    };
+    let quantum = match (d.encoder_resolution, d.encoder_counts) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give drive.encoder_resolution or drive.encoder_counts, not both",
+            ));
+        }
+        (Some(0.0), None) => None,
+        (Some(q), None) => Some(u.position_in(to_f64_check(
+            "drive.encoder_resolution",
+            q,
+            q > 0.0,
+            &format!("> 0 ({}), or 0 for an ideal encoder", u.position_unit()),
+        )?)),
+        // Counts per revolution: the quantum is one revolution (in position units) over the counts.
+        (None, Some(c)) => Some(u.position_in(
+            TAU / u.position_unit_si()
+                / to_f64_check(
+                    "drive.encoder_counts",
+                    c,
+                    c >= 1.0,
+                    ">= 1 (counts per revolution)",
+                )?,
+        )),
+        (None, None) => None,
+    };
+    Ok((u.tm(j), u.tb(), limit, quantum))
+}
+
+/// The friction model; in an SI scenario every parameter is divided by its base (torques by the
+/// torque base, speeds by the speed base, torque-per-speed coefficients times speed / torque base).
+/// Defaults are per-unit (fractions of the rated torque and speed).
+fn friction(f: Option<&RawFriction>, tm: f64, u: &Units) -> Result<FrictionModel, InputError> {
     let Some(f) = f else {
         return Ok(FrictionModel::Karnopp(Karnopp::default()));
     };
@@ -747,14 +969,16 @@ fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, InputErro
             return Err(bad(format!("friction.{k} does not apply to {what}{hint}")));
         }
     }
-    let ms = f.static_.unwrap_or(0.1);
-    let mc = f.coulomb.unwrap_or(0.07);
-    let kv = f.viscous.unwrap_or(0.01);
+    let torque = |v: Option<f64>, default: f64| v.map_or(default, |v| u.torque_in(v));
+    let per_speed = |v: Option<f64>, default: f64| v.map_or(default, |v| u.torque_per_speed_in(v));
+    let ms = torque(f.static_, 0.1);
+    let mc = torque(f.coulomb, 0.07);
+    let kv = per_speed(f.viscous, 0.01);
     let curve = Stribeck {
         breakaway: ms,
         coulomb: mc,
         viscous: kv,
-        stribeck_speed: f.stribeck_speed.unwrap_or(0.001),
+        stribeck_speed: f.stribeck_speed.map_or(0.001, |v| u.speed_in(v)),
         exponent: f.exponent.unwrap_or(2.0),
     };
     Ok(match model {
@@ -770,9 +994,9 @@ fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, InputErro
         }),
         "stribeck" => FrictionModel::Stribeck(curve),
         _ => {
-            let sigma0 = f.sigma0.unwrap_or(1e5);
+            let sigma0 = per_speed(f.sigma0, 1e5);
             // Default sigma1 = 2 sqrt(sigma0 TM) critically damps the pre-sliding oscillation.
-            let sigma1 = f.sigma1.unwrap_or(2.0 * (sigma0.max(0.0) * tm).sqrt());
+            let sigma1 = per_speed(f.sigma1, 2.0 * (sigma0.max(0.0) * tm).sqrt());
             FrictionModel::LuGre(LuGre {
                 sigma0,
                 sigma1,
@@ -780,7 +1004,7 @@ fn friction(f: Option<&RawFriction>, tm: f64) -> Result<FrictionModel, InputErro
                     viscous: 0.0,
                     ..curve
                 },
-                sigma2: f.sigma2.unwrap_or(0.01),
+                sigma2: per_speed(f.sigma2, 0.01),
             })
         }
     })

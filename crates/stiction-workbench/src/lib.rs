@@ -8,8 +8,10 @@ pub mod metrics;
 pub mod run;
 pub mod scenario;
 pub mod study;
+pub mod units;
 
 pub use input::{InputError, load, parse};
 pub use metrics::{Metrics, MetricsConfig};
 pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};
+pub use units::{UnitSystem, Units};

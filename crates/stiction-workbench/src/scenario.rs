@@ -21,6 +21,7 @@ use stiction_sim::{
 };
 
 use crate::metrics::{self, Metrics, MetricsConfig};
+use crate::units::Units;
 
 /// One structure to design and simulate.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,11 +58,15 @@ pub struct Scenario {
     pub description: String,
     /// Start of the steady-state window of the metrics (s, `0 <= window_start < duration`).
     pub window_start: f64,
-    /// Stuck-speed band of the metrics for models without an exact stick mode (per-unit, `> 0`).
+    /// Stuck-speed band of the metrics for models without an exact stick mode (in the scenario's
+    /// speed unit, `> 0`: the metrics are computed on the trace in the scenario's units).
     pub stick_speed: f64,
     /// The metric that sums up this scenario in the study's main table (one of
     /// [`metrics::FIELD_NAMES`]).
     pub headline: String,
+    /// The units the scenario was written in; the plant, engine, signals and designs above are
+    /// per-unit, and every result ([`Run::trace`], metrics) is in these units.
+    pub units: Units,
 }
 
 /// A scenario that cannot be run as given.
@@ -195,12 +200,15 @@ impl Scenario {
             }
             None => param,
         };
-        let coulomb = match self.friction {
-            FrictionModel::Karnopp(k) => k.coulomb,
-            FrictionModel::Stribeck(s) => s.coulomb,
-            FrictionModel::LuGre(l) => l.curve.coulomb,
-            _ => 0.0,
-        };
+        let coulomb = self.units.torque_out()
+            * match self.friction {
+                FrictionModel::Karnopp(k) => k.coulomb,
+                FrictionModel::Stribeck(s) => s.coulomb,
+                FrictionModel::LuGre(l) => l.curve.coulomb,
+                _ => 0.0,
+            };
+        let (field, value) = self.in_file_units(field, e.value);
+        let e = ParamError { value, ..e };
         match e.constraint {
             ">= the Coulomb torque" => {
                 ScenarioError::invalid(field, format!(">= friction.coulomb ({coulomb})"), e.value)
@@ -212,6 +220,37 @@ impl Scenario {
             },
             c => ScenarioError::invalid(field, c, e.value),
         }
+    }
+
+    /// A key and its per-unit value as the file wrote them: in an SI scenario the value times its
+    /// base (by the key's dimension), and the linear form's `force_limit` for the torque limit.
+    fn in_file_units(&self, field: String, v: f64) -> (String, f64) {
+        let u = &self.units;
+        if u.is_per_unit() {
+            return (field, v);
+        }
+        let last = field.rsplit('.').next().unwrap_or_default();
+        let timing = matches!(last, "start" | "frequency" | "phase" | "file");
+        let k = match field.as_str() {
+            "drive.torque_limit" | "friction.static" | "friction.coulomb" | "cogging.amplitude" => {
+                u.torque_out()
+            }
+            "friction.viscous" | "friction.sigma0" | "friction.sigma1" | "friction.sigma2" => {
+                u.torque_per_speed_out()
+            }
+            "friction.stribeck_speed" => u.speed_out(),
+            f if f.starts_with("load.") && !timing => u.torque_out(),
+            f if f.starts_with("reference.") && !timing && self.mode == LoopMode::Speed => {
+                u.speed_out()
+            }
+            _ => 1.0,
+        };
+        let field = if field == "drive.torque_limit" && u.system == crate::UnitSystem::Linear {
+            "drive.force_limit".to_string()
+        } else {
+            field
+        };
+        (field, v * k)
     }
 
     /// The design model of the drive: `design_tm`, and the plant's `TB`, `Tei`, `T`.
@@ -374,14 +413,55 @@ impl Scenario {
                 error,
             }
         })?;
-        let trace = engine
+        let mut trace = engine
             .run(&mut ctl, &self.reference, self.duration)
             .map_err(err)?;
+        if !self.units.is_per_unit() {
+            self.to_file_units(&mut trace);
+        }
         Ok(Run {
             structure: name.clone(),
             design,
             trace,
         })
+    }
+
+    /// Converts a per-unit trace into the scenario's units: positions are per-unit already (the
+    /// base is one position unit), speeds times the speed base, torques times the torque base.
+    pub fn to_file_units(&self, trace: &mut Trace) {
+        let (ws, ms) = (self.units.speed_out(), self.units.torque_out());
+        let scale = |v: &mut Vec<f64>, k: f64| v.iter_mut().for_each(|x| *x *= k);
+        if self.mode == LoopMode::Speed {
+            scale(&mut trace.reference, ws);
+        }
+        scale(&mut trace.speed, ws);
+        scale(&mut trace.speed_measured, ws);
+        for v in [
+            &mut trace.torque_ref,
+            &mut trace.torque,
+            &mut trace.friction,
+            &mut trace.load,
+            &mut trace.cogging,
+        ] {
+            scale(v, ms);
+        }
+        // Controller channels by name: the speeds, the flag, and torques (the breakdown and the
+        // estimates).
+        let nc = trace.channel_names.len();
+        if nc > 0 {
+            let factors: Vec<f64> = trace
+                .channel_names
+                .iter()
+                .map(|n| match *n {
+                    "speed_ref" | "speed_meas" => ws,
+                    "saturated" => 1.0,
+                    _ => ms,
+                })
+                .collect();
+            for (i, x) in trace.channels.iter_mut().enumerate() {
+                *x *= factors[i % nc];
+            }
+        }
     }
 
     /// The metrics settings of this scenario (load-step time from a `Step` load).
@@ -468,6 +548,7 @@ pub fn default_step(amplitude: f64) -> Scenario {
         window_start: 0.5,
         stick_speed: metrics::DEFAULT_STICK_SPEED,
         headline: "iae".into(),
+        units: Units::PER_UNIT,
     }
 }
 

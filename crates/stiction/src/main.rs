@@ -111,7 +111,7 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
         .structures
         .iter()
         .zip(&designs)
-        .map(|(s, d)| export::design_json(&s.name, d))
+        .map(|(s, d)| export::design_json(&s.name, d, &sc.units))
         .collect();
     if json {
         let v = serde_json::json!({
@@ -124,6 +124,14 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
         return print(&s);
     }
     let mut s = format!("{} ({} mode)\n\n", sc.name, export::mode_name(&sc));
+    if !sc.units.is_per_unit() {
+        s.push_str(&format!(
+            "units: position {}, speed {}, torque {}\n\n",
+            sc.units.position_unit(),
+            sc.units.speed_unit(),
+            sc.units.torque_unit()
+        ));
+    }
     let rows: Vec<Vec<String>> = sc
         .structures
         .iter()
@@ -147,24 +155,32 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
             ]
         })
         .collect();
-    s.push_str(&output::table(
-        &[
-            "structure",
-            "Te (s)",
-            "TI (s)",
-            "Kw",
-            "Km",
-            "Ka",
-            "TS (s)",
-            "filter (s)",
-            "max |z|",
-            "damping",
-            "noise gain",
-            "stiffness(0)",
-            "accepted",
-        ],
-        &rows,
-    ));
+    // Per-unit headers stay as they are; an SI scenario names the unit of every gain.
+    let [ka, kw, ti, noise, stiffness] = export::DesignUnits::of(&sc.units, sc.mode).labels();
+    let si = |name: &str, unit: &str| {
+        if sc.units.is_per_unit() {
+            name.to_string()
+        } else {
+            format!("{name} ({unit})")
+        }
+    };
+    let header = [
+        "structure".to_string(),
+        "Te (s)".into(),
+        format!("TI ({ti})"),
+        si("Kw", &kw),
+        "Km".into(),
+        si("Ka", &ka),
+        "TS (s)".into(),
+        "filter (s)".into(),
+        "max |z|".into(),
+        "damping".into(),
+        si("noise gain", &noise),
+        si("stiffness(0)", &stiffness),
+        "accepted".into(),
+    ];
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    s.push_str(&output::table(&header, &rows));
     for (st, (d, v)) in sc.structures.iter().zip(designs.iter().zip(&values)) {
         let _ = std::fmt::Write::write_fmt(
             &mut s,

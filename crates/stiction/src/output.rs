@@ -206,7 +206,7 @@ pub fn simulate_files(sr: &ScenarioResult, svg: String) -> Vec<(String, Vec<u8>)
         .map(|r| {
             (
                 format!("{}.csv", slug(&r.run.structure)),
-                csv(r).into_bytes(),
+                csv(&sr.scenario, r).into_bytes(),
             )
         })
         .collect();

@@ -105,9 +105,9 @@ fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64) {
 /// name, colour, points, dashed
 type Series = (String, RGBColor, Vec<(f64, f64)>, bool);
 
-struct Panel<'a> {
+struct Panel {
     title: String,
-    y_label: &'a str,
+    y_label: String,
     t0: f64,
     t1: f64,
     series: Vec<Series>,
@@ -130,7 +130,7 @@ fn draw_panel<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("t (s)")
-        .y_desc(p.y_label)
+        .y_desc(&p.y_label)
         .label_style(("sans-serif", 11))
         .axis_desc_style(("sans-serif", 12))
         .y_label_formatter(&|v| tick(*v, hi - lo))
@@ -237,9 +237,11 @@ pub fn scenario_svg(sr: &ScenarioResult) -> Result<String, String> {
         let areas = body.split_evenly((4, 1));
         let buckets = 700;
         let t_end = sc.duration;
+        let u = &sc.units;
+        let (pos, spd, trq) = (u.position_unit(), u.speed_unit(), u.torque_unit());
         let (out_label, out_name) = match sc.mode {
-            LoopMode::Position => ("position a (p.u.)", "position a and reference aR"),
-            LoopMode::Speed => ("speed w (p.u.)", "speed w and reference wR"),
+            LoopMode::Position => (format!("position a ({pos})"), "position a and reference aR"),
+            LoopMode::Speed => (format!("speed w ({spd})"), "speed w and reference wR"),
         };
         let named =
             |f: &dyn Fn(&stiction_workbench::StructureResult) -> &Vec<f64>, t0: f64, t1: f64| {
@@ -283,21 +285,21 @@ pub fn scenario_svg(sr: &ScenarioResult) -> Result<String, String> {
             },
             Panel {
                 title: "torque reference m1R".into(),
-                y_label: "m1R (p.u.)",
+                y_label: format!("m1R ({trq})"),
                 t0: 0.0,
                 t1: t_end,
                 series: named(&|r| &r.run.trace.torque_ref, 0.0, t_end),
             },
             Panel {
                 title: "friction torque mf".into(),
-                y_label: "mf (p.u.)",
+                y_label: format!("mf ({trq})"),
                 t0: 0.0,
                 t1: t_end,
                 series: named(&|r| &r.run.trace.friction, 0.0, t_end),
             },
             Panel {
                 title: ztitle,
-                y_label: "w (p.u.)",
+                y_label: format!("w ({spd})"),
                 t0: z0,
                 t1: z1,
                 series: named(&|r| &r.run.trace.speed, z0, z1),

@@ -67,6 +67,21 @@ pub fn setup_text(sc: &Scenario) -> String {
         );
     }
     let _ = write!(t, "; friction: {}.", friction_text(&sc.friction));
+    let u = &sc.units;
+    if !u.is_per_unit() {
+        let _ = write!(
+            t,
+            " These are the per-unit model's values; results are in {} (position), {} (speed) \
+             and {} (torque), with the bases rated speed {} {} and rated torque {} {}.",
+            u.position_unit(),
+            u.speed_unit(),
+            u.torque_unit(),
+            num(u.speed_base),
+            u.speed_unit(),
+            num(u.torque_base),
+            u.torque_unit()
+        );
+    }
     t
 }
 

@@ -3,6 +3,7 @@
 
 mod alloc;
 mod design_loop;
+mod units;
 
 /// Largest absolute value.
 pub fn max_abs(v: &[f64]) -> f64 {
