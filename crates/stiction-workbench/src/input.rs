@@ -254,12 +254,14 @@ fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
     Ok(out)
 }
 
+/// `sources` collects each table file it reads.
 fn signal(
     prefix: &str,
     r: &RawSignal,
     base: Option<&Path>,
     mode: LoopMode,
     tb: f64,
+    sources: &mut Vec<PathBuf>,
 ) -> Result<Signal, InputError> {
     let shape = r.shape.as_deref().unwrap_or("step");
     let shape = choose(
@@ -335,7 +337,9 @@ fn signal(
                 Some(b) => b.join(f),
                 None => PathBuf::from(f),
             };
-            Signal::Table(read_table(&k("file"), &p)?)
+            let table = read_table(&k("file"), &p)?;
+            sources.push(p);
+            Signal::Table(table)
         }
     })
 }
@@ -513,19 +517,46 @@ fn request(
 
 /// Parses and validates a scenario file's text. `base` is the directory for `table` files.
 pub fn parse(path_label: &str, src: &str, base: Option<&Path>) -> Result<Scenario, InputError> {
+    parse_collecting(path_label, src, base, &mut Vec::new())
+}
+
+fn parse_collecting(
+    path_label: &str,
+    src: &str,
+    base: Option<&Path>,
+    sources: &mut Vec<PathBuf>,
+) -> Result<Scenario, InputError> {
     let raw: RawScenario =
         toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?;
-    convert(&raw, base).map_err(|e| bad(format!("{path_label}: {}", e.0)))
+    convert(&raw, base, sources).map_err(|e| bad(format!("{path_label}: {}", e.0)))
 }
 
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, InputError> {
-    let src = std::fs::read_to_string(path)
-        .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
-    parse(&path.display().to_string(), &src, path.parent())
+    load_with_sources(path).map(|(sc, _)| sc)
 }
 
-fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputError> {
+/// As [`load`], also returning every file it read: `path` first, then each `table` file (the
+/// reference's, then the load's) as it was opened, i.e. joined to `path`'s directory. A front end
+/// uses the list to keep its outputs from overwriting its inputs.
+pub fn load_with_sources(path: &Path) -> Result<(Scenario, Vec<PathBuf>), InputError> {
+    let src = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
+    let mut sources = vec![path.to_path_buf()];
+    let sc = parse_collecting(
+        &path.display().to_string(),
+        &src,
+        path.parent(),
+        &mut sources,
+    )?;
+    Ok((sc, sources))
+}
+
+fn convert(
+    raw: &RawScenario,
+    base: Option<&Path>,
+    sources: &mut Vec<PathBuf>,
+) -> Result<Scenario, InputError> {
     let d = &raw.drive;
     let mode = match raw.reference.mode.as_deref() {
         None => LoopMode::Position,
@@ -622,9 +653,9 @@ fn convert(raw: &RawScenario, base: Option<&Path>) -> Result<Scenario, InputErro
         &raw.load.as_ref().and_then(|l| l.mode.as_ref()),
         "[load]",
     )?;
-    let reference = signal("reference", &raw.reference, base, mode, tb)?;
+    let reference = signal("reference", &raw.reference, base, mode, tb, sources)?;
     let load = match &raw.load {
-        Some(l) => signal("load", l, base, LoopMode::Position, tb)?,
+        Some(l) => signal("load", l, base, LoopMode::Position, tb, sources)?,
         None => Signal::Constant(0.0),
     };
     let cogging = raw.cogging.as_ref().map(|c| Cogging {

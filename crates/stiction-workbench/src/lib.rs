@@ -9,7 +9,7 @@ pub mod run;
 pub mod scenario;
 pub mod study;
 
-pub use input::{InputError, load, parse};
+pub use input::{InputError, load, load_with_sources, parse};
 pub use metrics::{Metrics, MetricsConfig};
 pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};

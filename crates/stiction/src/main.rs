@@ -55,9 +55,13 @@ enum Command {
     Simulate {
         /// Scenario file (TOML).
         file: PathBuf,
-        /// Output directory (replaced atomically; nothing written on failure).
+        /// Output directory (replaced atomically; nothing written on failure). An existing
+        /// non-empty folder is replaced only if stiction wrote it (it holds .stiction-output).
         #[arg(long)]
         out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
     },
     /// Run scenarios (default: the built-in study) and write DIR/report.html, DIR/metrics.json
     /// and one SVG per scenario.
@@ -67,19 +71,23 @@ enum Command {
     Compare {
         /// Scenario files; none: the built-in study.
         files: Vec<PathBuf>,
-        /// Output directory (replaced atomically; nothing written on failure).
+        /// Output directory (replaced atomically; nothing written on failure). An existing
+        /// non-empty folder is replaced only if stiction wrote it (it holds .stiction-output).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.command {
-        None => compare(&[], Path::new("out")),
+        None => compare(&[], Path::new("out"), false),
         Some(Command::Design { file, json }) => design(&file, json),
-        Some(Command::Simulate { file, out }) => simulate(&file, &out),
-        Some(Command::Compare { files, out }) => compare(&files, &out),
+        Some(Command::Simulate { file, out, force }) => simulate(&file, &out, force),
+        Some(Command::Compare { files, out, force }) => compare(&files, &out, force),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -206,14 +214,19 @@ fn fmt_poles(v: Option<&serde_json::Value>) -> String {
         .join(", ")
 }
 
-fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
-    output::check_out(out)?;
-    let sc = input::load(file)?;
+fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
+    let (sc, inputs) = input::load_with_sources(file)?;
+    let dest = output::Out {
+        dir: out,
+        force,
+        inputs: &inputs,
+    };
+    dest.check()?;
     let results = run_all(vec![sc])?;
     let sr = &results[0];
     let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
     let files = output::simulate_files(sr, svg);
-    output::write_atomic(out, &files)?;
+    dest.write(&files)?;
     print(&format!(
         "{}\n{}\nall metrics\n{}\nwrote {} files to {}\n",
         sr.scenario.name,
@@ -224,16 +237,23 @@ fn simulate(file: &Path, out: &Path) -> Result<(), Failure> {
     ))
 }
 
-fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
-    output::check_out(out)?;
-    let scenarios: Vec<Scenario> = if files.is_empty() {
-        study::builtin()?
-    } else {
-        files
-            .iter()
-            .map(|f| input::load(f))
-            .collect::<Result<_, _>>()?
+fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
+    let mut scenarios: Vec<Scenario> = Vec::new();
+    let mut inputs: Vec<PathBuf> = Vec::new();
+    if files.is_empty() {
+        scenarios = study::builtin()?;
+    }
+    for f in files {
+        let (sc, read) = input::load_with_sources(f)?;
+        scenarios.push(sc);
+        inputs.extend(read);
+    }
+    let dest = output::Out {
+        dir: out,
+        force,
+        inputs: &inputs,
     };
+    dest.check()?;
     for (i, a) in scenarios.iter().enumerate() {
         if let Some(b) = scenarios[..i]
             .iter()
@@ -272,7 +292,7 @@ fn compare(files: &[PathBuf], out: &Path) -> Result<(), Failure> {
         "report.html".into(),
         report::html(&results, &svgs).into_bytes(),
     ));
-    output::write_atomic(out, &files_out)?;
+    dest.write(&files_out)?;
     let mut s = String::new();
     for sr in &results {
         s.push_str(&format!("{}\n", report::labelled(&sr.scenario.name)));

@@ -1,6 +1,6 @@
 //! File formats (CSV, JSON, terminal tables) and the atomic output directory.
 
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 use stiction_design::Design;
 use stiction_workbench::export::{csv, scenario_json};
@@ -125,77 +125,177 @@ pub fn all_metrics_table(sr: &ScenarioResult) -> String {
     table(&h, &rows)
 }
 
-/// Checks `--out` before anything runs: it must name a directory (not `.` or `..`), not be an
-/// existing file, and its nearest existing ancestor must be a directory (missing parents are
-/// created by [`write_atomic`]).
-pub fn check_out(dir: &Path) -> Result<(), Failure> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {} exists and is not a directory",
-            dir.display()
-        )));
-    }
-    if dir.file_name().is_none() {
-        return Err(Failure::Input(format!(
-            "--out {} must name a directory (not `.` or `..`)",
-            dir.display()
-        )));
-    }
-    if let Some(a) = dir.ancestors().skip(1).find(|a| a.exists())
-        && !a.is_dir()
-    {
-        return Err(Failure::Input(format!(
-            "--out {}: {} is not a directory",
-            dir.display(),
-            a.display()
-        )));
-    }
-    Ok(())
+/// The marker file in every folder `stiction` writes: `--out` replaces only a folder that has it,
+/// an empty folder, or (with `--force`) any folder.
+pub const MARKER: &str = ".stiction-output";
+
+/// The marker's one line.
+pub fn marker_text() -> String {
+    format!(
+        "stiction output folder, written by stiction {}; a later --out run may replace this \
+         folder and everything in it\n",
+        env!("CARGO_PKG_VERSION")
+    )
 }
 
-/// Writes `files` (name, contents) into `dir` atomically: everything goes into a fresh temporary
-/// directory beside `dir`, which then replaces `dir`. On any failure nothing is left behind and an
-/// existing `dir` is untouched.
-pub fn write_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), Failure> {
-    let io = |what: &str, p: &Path, e: std::io::Error| {
-        Failure::Run(format!("{what} {}: {e}", p.display()))
-    };
-    check_out(dir)?;
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    // `--out out/reversal` on a fresh checkout: the parent is created, only after every run succeeded.
-    std::fs::create_dir_all(&parent).map_err(|e| io("cannot create", &parent, e))?;
-    let base = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
-    let old = parent.join(format!(".{base}.old-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir(&tmp).map_err(|e| io("cannot create", &tmp, e))?;
-    let result = (|| {
-        for (name, data) in files {
-            let p = tmp.join(name);
-            std::fs::write(&p, data).map_err(|e| io("cannot write", &p, e))?;
+/// An `--out` directory and what it may replace.
+pub struct Out<'a> {
+    /// The directory as given.
+    pub dir: &'a Path,
+    /// `--force`: replace an existing non-empty folder that stiction did not write.
+    pub force: bool,
+    /// Every file the run reads (scenario and table files): none may be inside `dir`.
+    pub inputs: &'a [PathBuf],
+}
+
+impl Out<'_> {
+    /// Checks `--out` before anything runs (and again right before the replacement): it must name
+    /// a directory (not `.` or `..`), not be an existing file, and its nearest existing ancestor
+    /// must be a directory (missing parents are created by [`Out::write`]); no input may be inside
+    /// it (even with `--force`); an existing non-empty folder must carry the [`MARKER`] unless
+    /// `--force` is given.
+    pub fn check(&self) -> Result<(), Failure> {
+        let dir = self.dir;
+        if dir.exists() && !dir.is_dir() {
+            return Err(Failure::Input(format!(
+                "--out {} exists and is not a directory",
+                dir.display()
+            )));
         }
-        if dir.exists() {
-            std::fs::rename(dir, &old).map_err(|e| io("cannot move aside", dir, e))?;
-            if let Err(e) = std::fs::rename(&tmp, dir) {
-                let _ = std::fs::rename(&old, dir);
-                return Err(io("cannot rename into", dir, e));
+        if dir.file_name().is_none() {
+            return Err(Failure::Input(format!(
+                "--out {} must name a directory (not `.` or `..`)",
+                dir.display()
+            )));
+        }
+        if let Some(a) = dir.ancestors().skip(1).find(|a| a.exists())
+            && !a.is_dir()
+        {
+            return Err(Failure::Input(format!(
+                "--out {}: {} is not a directory",
+                dir.display(),
+                a.display()
+            )));
+        }
+        let cannot = |p: &Path, e: std::io::Error| {
+            Failure::Input(format!(
+                "--out {}: cannot resolve {}: {e}",
+                dir.display(),
+                p.display()
+            ))
+        };
+        let target = resolve(dir).map_err(|e| cannot(dir, e))?;
+        for f in self.inputs {
+            // Both the file's entry (a symbolic link is deleted with its folder) and its target.
+            // (A file removed since it was read has no target left to protect.)
+            let entry = entry(f).map_err(|e| cannot(f, e))?;
+            let real = f.canonicalize().ok();
+            if entry.starts_with(&target) || real.is_some_and(|r| r.starts_with(&target)) {
+                return Err(Failure::Input(format!(
+                    "{} is inside --out {}: replacing that folder would delete it (refused even \
+                     with --force); choose another --out",
+                    f.display(),
+                    dir.display()
+                )));
             }
-            let _ = std::fs::remove_dir_all(&old);
-        } else {
-            std::fs::rename(&tmp, dir).map_err(|e| io("cannot rename into", dir, e))?;
+        }
+        if self.force || !dir.is_dir() {
+            return Ok(());
+        }
+        let mut entries = std::fs::read_dir(dir).map_err(|e| cannot(dir, e))?;
+        let marked = std::fs::symlink_metadata(dir.join(MARKER)).is_ok_and(|m| m.is_file());
+        if entries.next().is_some() && !marked {
+            return Err(Failure::Input(format!(
+                "--out {}: the folder is not empty and was not written by stiction (no {MARKER} \
+                 file); replacing it would delete its contents: choose another --out, or add \
+                 --force to replace it",
+                dir.display()
+            )));
         }
         Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
     }
-    result
+
+    /// Writes `files` (name, contents) and the [`MARKER`] into the directory atomically:
+    /// everything goes into a fresh temporary directory beside it, which then replaces it. On any
+    /// failure or refusal nothing is left behind and an existing directory is untouched.
+    pub fn write(&self, files: &[(String, Vec<u8>)]) -> Result<(), Failure> {
+        let dir = self.dir;
+        let io = |what: &str, p: &Path, e: std::io::Error| {
+            Failure::Run(format!("{what} {}: {e}", p.display()))
+        };
+        self.check()?;
+        let parent = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        // `--out out/reversal` on a fresh checkout: the parent is created, only after every run succeeded.
+        std::fs::create_dir_all(&parent).map_err(|e| io("cannot create", &parent, e))?;
+        let base = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
+        let old = parent.join(format!(".{base}.old-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir(&tmp).map_err(|e| io("cannot create", &tmp, e))?;
+        let result = (|| {
+            let marker = (MARKER.to_string(), marker_text().into_bytes());
+            for (name, data) in files.iter().chain([&marker]) {
+                let p = tmp.join(name);
+                std::fs::write(&p, data).map_err(|e| io("cannot write", &p, e))?;
+            }
+            // The folder may have changed while the scenarios ran.
+            self.check()?;
+            if dir.exists() {
+                std::fs::rename(dir, &old).map_err(|e| io("cannot move aside", dir, e))?;
+                if let Err(e) = std::fs::rename(&tmp, dir) {
+                    let _ = std::fs::rename(&old, dir);
+                    return Err(io("cannot rename into", dir, e));
+                }
+                let _ = std::fs::remove_dir_all(&old);
+            } else {
+                std::fs::rename(&tmp, dir).map_err(|e| io("cannot rename into", dir, e))?;
+            }
+            Ok(())
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_dir_all(&tmp);
+        }
+        result
+    }
+}
+
+/// `p` made absolute with its nearest existing ancestor canonicalized (symbolic links and `..`
+/// resolved) and the missing rest appended (`..` there taken lexically, as creating it would).
+fn resolve(p: &Path) -> std::io::Result<PathBuf> {
+    let abs = std::path::absolute(p)?;
+    let parts: Vec<Component> = abs.components().collect();
+    for i in (1..=parts.len()).rev() {
+        let Ok(mut r) = parts[..i].iter().collect::<PathBuf>().canonicalize() else {
+            continue;
+        };
+        for c in &parts[i..] {
+            match c {
+                Component::ParentDir => {
+                    r.pop();
+                }
+                Component::Normal(n) => r.push(n),
+                _ => {}
+            }
+        }
+        return Ok(r);
+    }
+    Ok(abs)
+}
+
+/// Where the directory entry of file `p` is: its folder resolved, its own name kept (a symbolic
+/// link not followed).
+fn entry(p: &Path) -> std::io::Result<PathBuf> {
+    let abs = std::path::absolute(p)?;
+    match (abs.parent(), abs.file_name()) {
+        (Some(d), Some(n)) => Ok(resolve(d)?.join(n)),
+        _ => resolve(&abs),
+    }
 }
 
 /// `<slug>.csv` per structure, `metrics.json`, `<scenario-slug>.svg`.

@@ -732,7 +732,15 @@ fn failed_run_exits_1_and_writes_nothing() {
 fn existing_out_is_replaced_only_on_success() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("o");
-    std::fs::create_dir(&out).unwrap();
+    // A folder stiction wrote (so it may be replaced), with a file added since.
+    let good = write(tmp.path(), "good.toml", GOOD);
+    bin()
+        .arg("simulate")
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
     std::fs::write(out.join("keep.txt"), "old").unwrap();
     let bad = write(
         tmp.path(),
@@ -750,7 +758,6 @@ fn existing_out_is_replaced_only_on_success() {
         std::fs::read_to_string(out.join("keep.txt")).unwrap(),
         "old"
     );
-    let good = write(tmp.path(), "good.toml", GOOD);
     bin()
         .arg("simulate")
         .arg(&good)
@@ -851,4 +858,338 @@ fn compare_refuses_scenarios_with_the_same_file_name() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+}
+
+// ---- what --out may replace: a stiction output, an empty folder, or anything with --force;
+// never a folder holding an input ----
+
+const MARKER: &str = ".stiction-output";
+
+/// Every entry under `dir`: relative path -> contents (`None` for a folder, the target for a
+/// symbolic link).
+fn snapshot(dir: &Path) -> std::collections::BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut m = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
+            let t = std::fs::symlink_metadata(&p).unwrap().file_type();
+            let v = if t.is_symlink() {
+                Some(
+                    std::fs::read_link(&p)
+                        .unwrap()
+                        .into_os_string()
+                        .into_encoded_bytes(),
+                )
+            } else if t.is_dir() {
+                stack.push(p);
+                None
+            } else {
+                Some(std::fs::read(&p).unwrap())
+            };
+            m.insert(rel, v);
+        }
+    }
+    m
+}
+
+/// Runs `cmd` and asserts a refusal: exit 2, each of `expect` in the message, nothing ran, and
+/// nothing under `root` was written, changed or removed.
+fn assert_refused(cmd: &mut Command, root: &Path, expect: &[&str]) {
+    let before = snapshot(root);
+    let o = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for e in expect {
+        assert!(err.contains(e), "expected `{e}` in: {err}");
+    }
+    assert!(
+        o.stdout.is_empty(),
+        "nothing ran: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(snapshot(root), before, "{err}");
+}
+
+/// A folder of the user's: a file and a subfolder.
+fn user_folder(dir: &Path) {
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    write(dir, "notes.txt", "mine");
+    write(&dir.join("sub"), "data.csv", "1,2\n");
+}
+
+fn assert_stiction_output(dir: &Path) {
+    assert!(dir.join("metrics.json").is_file(), "{}", dir.display());
+    let m = std::fs::read_to_string(dir.join(MARKER)).unwrap();
+    assert_eq!(
+        m,
+        format!(
+            "stiction output folder, written by stiction {}; a later --out run may replace this \
+             folder and everything in it\n",
+            env!("CARGO_PKG_VERSION")
+        )
+    );
+}
+
+#[test]
+fn foreign_out_folder_is_refused_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    let out = tmp.path().join("results");
+    user_folder(&out);
+    let name = out.display().to_string();
+    for cmd in ["simulate", "compare"] {
+        assert_refused(
+            bin().arg(cmd).arg(&f).arg("--out").arg(&out),
+            tmp.path(),
+            &[&name, "not empty", "not written by stiction", "--force"],
+        );
+    }
+}
+
+#[test]
+fn foreign_out_folder_is_replaced_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    for cmd in ["simulate", "compare"] {
+        let out = tmp.path().join(format!("results-{cmd}"));
+        user_folder(&out);
+        bin()
+            .arg(cmd)
+            .arg(&f)
+            .arg("--out")
+            .arg(&out)
+            .arg("--force")
+            .assert()
+            .success();
+        assert!(!out.join("notes.txt").exists() && !out.join("sub").exists());
+        assert_stiction_output(&out);
+    }
+}
+
+#[test]
+fn empty_out_folder_is_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    for cmd in ["simulate", "compare"] {
+        let out = tmp.path().join(format!("empty-{cmd}"));
+        std::fs::create_dir(&out).unwrap();
+        bin()
+            .arg(cmd)
+            .arg(&f)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        assert_stiction_output(&out);
+    }
+}
+
+#[test]
+fn stiction_output_is_replaced_on_a_second_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(tmp.path(), "ok.toml", GOOD);
+    let out = tmp.path().join("o");
+    let run = |cmd: &str| {
+        bin()
+            .arg(cmd)
+            .arg(&f)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+    };
+    run("simulate");
+    assert_stiction_output(&out);
+    assert!(out.join("a.csv").is_file());
+    // Whatever was added since goes with it; a compare output replaces a simulate output.
+    write(&out, "extra.txt", "added");
+    run("simulate");
+    assert_stiction_output(&out);
+    assert!(!out.join("extra.txt").exists());
+    run("compare");
+    assert_stiction_output(&out);
+    assert!(out.join("report.html").is_file() && !out.join("a.csv").exists());
+}
+
+/// The issue's reproducer: `simulate my/scenario.toml --out my` deleted the scenario. Refused even
+/// with --force and even when `my` is a stiction output, whatever the spelling of the folder or the
+/// file (absolute, `..`, a symbolic link): paths are compared after canonicalization.
+#[test]
+fn scenario_inside_out_is_refused_even_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let my = root.join("my");
+    std::fs::create_dir(&my).unwrap();
+    write(&my, "scenario.toml", GOOD);
+    let abs = my.display().to_string();
+    let mut cases: Vec<(&str, &str)> = vec![
+        ("my/scenario.toml", "my"),
+        ("my/scenario.toml", &abs),
+        ("my/scenario.toml", "./my/../my"),
+        ("my/scenario.toml", "new/../my"),
+    ];
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("my", root.join("link")).unwrap();
+        std::os::unix::fs::symlink("my/scenario.toml", root.join("s.toml")).unwrap();
+        cases.extend([
+            ("my/scenario.toml", "link"),
+            ("link/scenario.toml", "my"),
+            ("s.toml", "my"),
+        ]);
+    }
+    for marked in [false, true] {
+        if marked {
+            write(&my, MARKER, "stiction output folder\n");
+        }
+        for (file, out) in &cases {
+            for cmd in ["simulate", "compare"] {
+                for force in [false, true] {
+                    let mut c = bin();
+                    c.current_dir(root).args([cmd, file, "--out", out]);
+                    if force {
+                        c.arg("--force");
+                    }
+                    let inside = format!("{file} is inside --out {out}");
+                    assert_refused(&mut c, root, &[&inside, "even with --force"]);
+                }
+            }
+        }
+    }
+}
+
+/// A table file a scenario reads (reference or load) is an input too.
+#[test]
+fn table_file_inside_out_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let ok = write(root, "ok.toml", GOOD);
+    let o = root.join("o");
+    bin()
+        .arg("simulate")
+        .arg(&ok)
+        .arg("--out")
+        .arg(&o)
+        .assert()
+        .success();
+    let table = "time,value\n0,0\n0.05,0.001\n0.2,0.001\n";
+    write(root, "outside.csv", table);
+    write(&o, "inside.csv", table);
+    let reference = GOOD.replace(
+        "amplitude = 0.001",
+        "shape = \"table\"\nfile = \"o/inside.csv\"",
+    );
+    let load = format!(
+        "{}\n[load]\nshape = \"table\"\nfile = \"o/inside.csv\"\n",
+        GOOD.replace(
+            "amplitude = 0.001",
+            "shape = \"table\"\nfile = \"outside.csv\""
+        )
+    );
+    for (name, text) in [("ref.toml", reference), ("load.toml", load)] {
+        let f = write(root, name, &text);
+        for cmd in ["simulate", "compare"] {
+            for force in [false, true] {
+                let mut c = bin();
+                c.arg(cmd).arg(&f).arg("--out").arg(&o);
+                if force {
+                    c.arg("--force");
+                }
+                assert_refused(&mut c, root, &["o/inside.csv is inside --out"]);
+            }
+        }
+    }
+    // The same table outside --out is fine.
+    let f = write(
+        root,
+        "fine.toml",
+        &GOOD.replace(
+            "amplitude = 0.001",
+            "shape = \"table\"\nfile = \"outside.csv\"",
+        ),
+    );
+    bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&o)
+        .assert()
+        .success();
+    assert!(!o.join("inside.csv").exists());
+}
+
+/// `--out` naming the current folder: by its absolute path it is any other folder (refused when it
+/// holds the scenario, even with --force; refused without --force when it is not a stiction
+/// output); `.` and `..` are refused outright.
+#[test]
+fn out_as_the_absolute_current_folder_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let cwd = root.join("work");
+    std::fs::create_dir(&cwd).unwrap();
+    write(&cwd, "scenario.toml", GOOD);
+    write(&cwd, "notes.txt", "mine");
+    let elsewhere = write(root, "other.toml", GOOD);
+    for cmd in ["simulate", "compare"] {
+        for force in [false, true] {
+            let mut c = bin();
+            c.current_dir(&cwd)
+                .args([cmd, "scenario.toml", "--out"])
+                .arg(&cwd);
+            if force {
+                c.arg("--force");
+            }
+            assert_refused(&mut c, root, &["scenario.toml is inside --out"]);
+        }
+        assert_refused(
+            bin()
+                .current_dir(&cwd)
+                .arg(cmd)
+                .arg(&elsewhere)
+                .arg("--out")
+                .arg(&cwd),
+            root,
+            &["not written by stiction", "--force"],
+        );
+        for out in [".", "..", "./"] {
+            assert_refused(
+                bin()
+                    .current_dir(&cwd)
+                    .args([cmd, "scenario.toml", "--out", out, "--force"]),
+                root,
+                &["must name a directory"],
+            );
+        }
+    }
+}
+
+/// Plain `stiction` and `compare` without --out write `out` in the current folder: a user's own
+/// `out` folder is refused (before the study runs), replaced with `compare --force`, and from then
+/// on is a stiction output.
+#[test]
+fn compare_default_out_refuses_a_user_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    write(root, "ok.toml", GOOD);
+    user_folder(&root.join("out"));
+    let msg = ["--out out: the folder is not empty", "--force"];
+    assert_refused(bin().current_dir(root), root, &msg);
+    assert_refused(bin().current_dir(root).arg("compare"), root, &msg);
+    assert_refused(
+        bin().current_dir(root).args(["compare", "ok.toml"]),
+        root,
+        &msg,
+    );
+    stdout_ok(
+        bin()
+            .current_dir(root)
+            .args(["compare", "ok.toml", "--force"]),
+    );
+    assert!(!root.join("out/notes.txt").exists());
+    assert!(root.join("out/report.html").is_file());
+    assert_stiction_output(&root.join("out"));
+    stdout_ok(bin().current_dir(root).args(["compare", "ok.toml"]));
+    assert_stiction_output(&root.join("out"));
 }
