@@ -4,6 +4,7 @@
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 use stiction_design::{
     DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, Structure,
@@ -32,7 +33,9 @@ fn bad(msg: impl Into<String>) -> InputError {
     InputError(msg.into())
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// A scenario: a drive, its friction, a test (reference, optional load) and the structures to
+/// compare. Keys and units: the README's "Scenario files" section.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
     name: String,
@@ -50,7 +53,9 @@ struct RawScenario {
     structures: Vec<RawStructure>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// `[drive]`: per-unit (`tm`, `tb`), the per-unit physical-units form (`inertia`,
+/// `rated_torque`, `rated_speed` in rpm), or with `[units]` SI rotary or linear keys.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawDrive {
     tm: Option<f64>,
@@ -75,7 +80,9 @@ struct RawDrive {
     force_limit: Option<f64>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// `[units]`: `system` = `per-unit` (default), `rotary` (`position` rad | rev, `speed`
+/// rad/s | rpm) or `linear` (m, m/s).
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawUnits {
     system: Option<String>,
@@ -83,7 +90,9 @@ struct RawUnits {
     speed: Option<String>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// `[friction]`: `model` = none | coulomb | karnopp (default) | stribeck | lugre and its
+/// parameters.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawFriction {
     model: Option<String>,
@@ -98,7 +107,9 @@ struct RawFriction {
     sigma2: Option<f64>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// A signal (`[reference]`, `[load]`): `shape` = constant | step (default) | ramp | sine |
+/// trapezoid | table and the keys of that shape.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawSignal {
     mode: Option<String>,
@@ -116,7 +127,8 @@ struct RawSignal {
     file: Option<String>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// `[cogging]`: `amplitude sin(2 pi periods a + phase)`.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCogging {
     amplitude: f64,
@@ -124,7 +136,8 @@ struct RawCogging {
     phase: Option<f64>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// `[metrics]`: the steady-state window, the stuck-speed band, the headline metric.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawMetrics {
     window_start: Option<f64>,
@@ -132,7 +145,9 @@ struct RawMetrics {
     headline: Option<String>,
 }
 
-#[derive(Deserialize, Debug, Default)]
+/// One `[[structure]]`: A (`standard`), B (`acceleration-feedback` with an estimator) or C
+/// (`disturbance-observer`), at its default design or with explicit gains.
+#[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawStructure {
     name: String,
@@ -188,7 +203,6 @@ fn line_col(src: &str, offset: usize) -> (usize, usize) {
 
 /// Turns serde/TOML errors into one line: position, the message, and a suggestion for unknown keys.
 fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().trim().to_string();
     let pos = e
         .span()
         .map(|s| {
@@ -196,6 +210,23 @@ fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
             format!(" at line {l}, column {c}")
         })
         .unwrap_or_default();
+    describe(path, &pos, e.message())
+}
+
+/// Turns serde/JSON errors into one line, as [`describe_toml_error`].
+fn describe_json_error(path: &str, e: &serde_json::Error) -> String {
+    let pos = format!(" at line {}, column {}", e.line(), e.column());
+    // serde_json appends its own position; the position is given once, in front.
+    let msg = e.to_string();
+    let msg = match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg,
+    };
+    describe(path, &pos, &msg)
+}
+
+fn describe(path: &str, pos: &str, msg: &str) -> String {
+    let msg = msg.trim().to_string();
     let mut text = format!("{path}{pos}: {msg}");
     if let Some((key, rest)) = msg
         .strip_prefix("unknown field `")
@@ -532,18 +563,64 @@ fn request(
 
 /// Parses and validates a scenario file's text. `base` is the directory for `table` files.
 pub fn parse(path_label: &str, src: &str, base: Option<&Path>) -> Result<Scenario, InputError> {
-    parse_collecting(path_label, src, base, &mut Vec::new())
+    parse_as(Format::Toml, path_label, src, base)
+}
+
+/// The two forms of a scenario file: the same keys in TOML or in JSON.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// TOML (`.toml`, the usual form).
+    Toml,
+    /// JSON (`.json`): the same tables as objects, `structure` an array of objects.
+    Json,
+}
+
+impl Format {
+    /// JSON for a `.json` file, TOML otherwise.
+    pub fn of_path(path: &Path) -> Format {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
+            _ => Format::Toml,
+        }
+    }
+}
+
+/// Parses and validates a scenario given as TOML or JSON text (as [`parse`]).
+pub fn parse_as(
+    format: Format,
+    path_label: &str,
+    src: &str,
+    base: Option<&Path>,
+) -> Result<Scenario, InputError> {
+    parse_collecting(format, path_label, src, base, &mut Vec::new())
 }
 
 fn parse_collecting(
+    format: Format,
     path_label: &str,
     src: &str,
     base: Option<&Path>,
     sources: &mut Vec<PathBuf>,
 ) -> Result<Scenario, InputError> {
-    let raw: RawScenario =
-        toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?;
+    let raw: RawScenario = match format {
+        Format::Toml => {
+            toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?
+        }
+        Format::Json => {
+            serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, &e)))?
+        }
+    };
     convert(&raw, base, sources).map_err(|e| bad(format!("{path_label}: {}", e.0)))
+}
+
+/// The JSON Schema (draft 2020-12) of the scenario format, generated from the raw types: what an
+/// editor (a TOML language server such as taplo, or a JSON editor) checks a file against.
+pub fn schema() -> serde_json::Value {
+    let mut v = serde_json::to_value(schemars::schema_for!(RawScenario)).unwrap_or_default();
+    if let Some(o) = v.as_object_mut() {
+        o.insert("title".into(), "stiction scenario".into());
+    }
+    v
 }
 
 /// Reads and validates a scenario file.
@@ -559,6 +636,7 @@ pub fn load_with_sources(path: &Path) -> Result<(Scenario, Vec<PathBuf>), InputE
         .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
     let mut sources = vec![path.to_path_buf()];
     let sc = parse_collecting(
+        Format::of_path(path),
         &path.display().to_string(),
         &src,
         path.parent(),

@@ -10,7 +10,7 @@ pub mod scenario;
 pub mod study;
 pub mod units;
 
-pub use input::{InputError, load, load_with_sources, parse};
+pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
 pub use metrics::{Metrics, MetricsConfig};
 pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};

@@ -79,6 +79,9 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Print the JSON Schema of the scenario format (for editors: see the README).
+    #[command(after_help = "Example:\n  stiction schema > stiction.schema.json")]
+    Schema,
 }
 
 fn main() -> ExitCode {
@@ -88,6 +91,9 @@ fn main() -> ExitCode {
         Some(Command::Design { file, json }) => design(&file, json),
         Some(Command::Simulate { file, out, force }) => simulate(&file, &out, force),
         Some(Command::Compare { files, out, force }) => compare(&files, &out, force),
+        Some(Command::Schema) => serde_json::to_string_pretty(&stiction_workbench::schema())
+            .map_err(|e| Failure::Run(e.to_string()))
+            .and_then(|s| print(&format!("{s}\n"))),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

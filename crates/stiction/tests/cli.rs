@@ -1193,3 +1193,50 @@ fn compare_default_out_refuses_a_user_folder() {
     stdout_ok(bin().current_dir(root).args(["compare", "ok.toml"]));
     assert_stiction_output(&root.join("out"));
 }
+
+#[test]
+fn schema_prints_the_workbench_schema() {
+    let out = stdout_ok(bin().arg("schema"));
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v, stiction_workbench::schema());
+    assert_eq!(v["additionalProperties"], Value::Bool(false));
+    assert!(v["properties"]["drive"].is_object());
+}
+
+/// A scenario in rotary SI units: CSV columns carry the units, the design table names the unit of
+/// every gain, and a JSON copy of the file gives the same run.
+#[test]
+fn si_scenario_outputs_say_their_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml_src = "name = \"si\"\nduration = 0.05\n[units]\nsystem = \"rotary\"\nposition = \"rev\"\n\
+                    speed = \"rpm\"\n[drive]\ninertia = 2e-4\nrated_torque = 1.5\nrated_speed = 3000\n\
+                    [friction]\nstatic = 0.15\ncoulomb = 0.1\nviscous = 1e-5\n[reference]\namplitude = 0.01\n\
+                    [[structure]]\nname = \"A\"\nkind = \"standard\"\n";
+    let f = dir.path().join("si.toml");
+    std::fs::write(&f, toml_src).unwrap();
+    let out = dir.path().join("out");
+    stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    let csv = std::fs::read_to_string(out.join("a.csv")).unwrap();
+    assert!(
+        csv.starts_with(
+            "t [s],reference [rev],position [rev],speed [rpm],speed_measured [rpm],torque_ref [N m],"
+        ),
+        "{}",
+        csv.lines().next().unwrap()
+    );
+    let design = stdout_ok(bin().arg("design").arg(&f));
+    assert!(
+        design.contains("units: position rev, speed rpm, torque N m"),
+        "{design}"
+    );
+    assert!(
+        design.contains("Kw (N m/(rpm))") && design.contains("Ka (1/s)"),
+        "{design}"
+    );
+    let v: toml::Value = toml::from_str(toml_src).unwrap();
+    let j = dir.path().join("si.json");
+    std::fs::write(&j, serde_json::to_string(&v).unwrap()).unwrap();
+    let out_j = dir.path().join("out-json");
+    stdout_ok(bin().arg("simulate").arg(&j).arg("--out").arg(&out_j));
+    assert_eq!(csv, std::fs::read_to_string(out_j.join("a.csv")).unwrap());
+}

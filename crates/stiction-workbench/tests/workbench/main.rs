@@ -3,6 +3,7 @@
 
 mod alloc;
 mod design_loop;
+mod schema;
 mod units;
 
 /// Largest absolute value.
