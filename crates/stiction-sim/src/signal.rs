@@ -445,8 +445,10 @@ fn table_value(points: &[(f64, f64)], t: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// A change of unit: `scaled(k).value(t) = k value(t)` at every time (to rounding: one extra
-    /// multiplication, 4 ulp), with the breakpoints kept.
+    /// A change of unit: `scaled(k).value(t) = k value(t)` at every time, with the breakpoints
+    /// kept. To rounding: a few ulp of `k` times the terms' size (every term here is at most 1 in
+    /// magnitude; a sine's offset and amplitude terms may cancel, so the bound is on the terms, not
+    /// on the value).
     #[test]
     fn scaled_signal_is_the_signal_times_k() {
         let trapezoid = Signal::Trapezoid {
@@ -481,7 +483,7 @@ mod tests {
                 let t = i as f64 * 0.0017;
                 let (a, b) = (s.value(t), k * sig.value(t));
                 assert!(
-                    (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(k * 1e-300),
+                    (a - b).abs() <= 8.0 * f64::EPSILON * k,
                     "{sig:?} t={t}: {a} vs {b}"
                 );
             }
