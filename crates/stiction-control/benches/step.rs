@@ -1,6 +1,8 @@
 //! Time per control step (`Cascade::update`) for structures A, B with each estimator, and C, in
 //! position mode, f32 and f64, with Table I coefficients of the default drive (TM = 0.1 s, TB = 1 s,
-//! Tei = 0.5 ms, T = 1 ms) and a torque limit with clamping anti-windup.
+//! Tei = 0.5 ms, T = 1 ms) and an output limit with clamping anti-windup; and for the drive's own
+//! controller variants: the PI and P speed-controller forms, FIR speed filters (2 and 4 taps), an
+//! output gain.
 //!
 //! The inputs are a recorded closed-loop run (rigid ZOH plant, square-wave position reference,
 //! load steps, position noise) replayed through `black_box`, so every iteration sees a new,
@@ -36,6 +38,7 @@ fn record<F: Real>(cas: &Cascade<F>) -> Vec<CascadeInput<F>> {
                 reference: c(reference),
                 position: c(a + noise),
                 measured_accel_torque: c(accel),
+                injected: F::ZERO,
             };
             let u = cas.update(&mut s, input).output.to_f64();
             input.measured_accel_torque = c(u - load);
@@ -60,7 +63,9 @@ fn control_step<F: Real>(
 
 fn bench_type<F: Real>(c: &mut Criterion, ty: &str) {
     let mut group = c.benchmark_group(format!("step/{ty}"));
-    for (name, cas) in structures::<F>(DRIVE, true, Some(3.0)) {
+    let mut all = structures::<F>(DRIVE, true, Some(3.0));
+    all.extend(variants::<F>(DRIVE, true, Some(3.0)));
+    for (name, cas) in all {
         let inputs = record(&cas);
         assert!(inputs.iter().all(|i| i.position.is_finite()));
         group.bench_function(name, |b| {

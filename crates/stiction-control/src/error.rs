@@ -2,28 +2,35 @@
 
 use core::fmt;
 
-/// A coefficient of one of the components (named as the public field it validates).
+/// A coefficient of one of the components (named as the public field or parameter it validates).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Param {
     /// `PositionP::ka`
     Ka,
     /// `SpeedDifferentiator::tb_over_t`
     TbOverT,
-    /// `ModifiedPi::t_over_ti`
+    /// The number of coefficients of a [`crate::PositionFir`] (`1..=MAX_FIR_TAPS`).
+    FirTaps,
+    /// The coefficients of a [`crate::PositionFir`].
+    FirCoefficients,
+    /// `SpeedController::t_over_ti`
     TOverTi,
-    /// `ModifiedPi::kw`
+    /// `SpeedController::kw`
     Kw,
-    /// `ModifiedPi::km`
+    /// `SpeedController::km`
     Km,
-    /// `ModifiedPi::torque_limit`
-    TorqueLimit,
+    /// `SpeedController::output_limit` (controller units; the former `torque_limit`)
+    OutputLimit,
     /// `AntiWindup::BackCalculation::gain`
     AntiWindupGain,
-    /// `AccelerationEstimator::Difference::tm_over_t`
+    /// `Cascade::output_gain` (torque per controller unit)
+    OutputGain,
+    /// `DifferenceEstimator::tm_over_t`
     TmOverT,
-    /// `AccelerationEstimator::FilteredDifference::pole`
+    /// `FilteredDifferenceEstimator::pole`
     FilterPole,
-    /// `AccelerationEstimator::FilteredDifference::gain`
+    /// `FilteredDifferenceEstimator::gain`
     FilterGain,
     /// `Biquad::b` (numerator of the double derivative)
     BiquadB,
@@ -55,11 +62,14 @@ impl Param {
         match self {
             Param::Ka => "ka",
             Param::TbOverT => "tb_over_t",
+            Param::FirTaps => "fir taps",
+            Param::FirCoefficients => "fir coefficients",
             Param::TOverTi => "t_over_ti",
             Param::Kw => "kw",
             Param::Km => "km",
-            Param::TorqueLimit => "torque_limit",
+            Param::OutputLimit => "output_limit",
             Param::AntiWindupGain => "anti_windup gain",
+            Param::OutputGain => "output_gain",
             Param::TmOverT => "tm_over_t",
             Param::FilterPole => "filtered difference pole",
             Param::FilterGain => "filtered difference gain",
@@ -88,13 +98,26 @@ impl Param {
             Param::BiquadB => "must sum to 0 (no output for a constant position)",
             Param::ObserverN => "must be in 1..=4",
             Param::ObserverC => "must be nonzero with a finite squared norm",
+            Param::FirTaps => "must be in 1..=8",
+            Param::FirCoefficients => "must sum to 1 (unit gain for a constant speed)",
+            Param::OutputGain => "must have a finite, nonzero reciprocal",
             _ => "is out of range",
+        }
+    }
+
+    /// What it is inconsistent with, for [`Error::Inconsistent`] messages.
+    const fn inconsistency(self) -> &'static str {
+        match self {
+            Param::Km => "must be 0 when the cascade has no acceleration estimator",
+            Param::TOverTi => "must be 0 for the P speed controller (it has no integral)",
+            _ => "is inconsistent with the rest of the configuration",
         }
     }
 }
 
 /// Why a set of coefficients was rejected. Each variant names the parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Error {
     /// NaN or infinite.
     NonFinite(Param),
@@ -104,7 +127,8 @@ pub enum Error {
     NotPositive(Param),
     /// Outside its admissible range (see the message).
     OutOfRange(Param),
-    /// Inconsistent with the rest of the cascade: `km > 0` needs an acceleration estimator.
+    /// Inconsistent with the rest of the configuration: `km > 0` needs an acceleration estimator,
+    /// `t_over_ti > 0` needs a speed-controller form with an integral.
     Inconsistent(Param),
 }
 
@@ -128,11 +152,7 @@ impl fmt::Display for Error {
             Error::Negative(p) => write!(f, "{} must be >= 0", p.name()),
             Error::NotPositive(p) => write!(f, "{} must be > 0", p.name()),
             Error::OutOfRange(p) => write!(f, "{} {}", p.name(), p.range()),
-            Error::Inconsistent(p) => write!(
-                f,
-                "{} must be 0 when the cascade has no acceleration estimator",
-                p.name()
-            ),
+            Error::Inconsistent(p) => write!(f, "{} {}", p.name(), p.inconsistency()),
         }
     }
 }

@@ -30,6 +30,7 @@ fn input<F: Real>(reference: f64, position: f64) -> CascadeInput<F> {
         reference: c(reference),
         position: c(position),
         measured_accel_torque: F::ZERO,
+        injected: F::ZERO,
     }
 }
 
@@ -54,10 +55,14 @@ fn true_accel_torque(d: Drive) -> f64 {
 /// largest relative error of the estimate from sample `from` on.
 fn estimator_error<F: Real>(e: AccelerationEstimator<F>, from: usize, u: f64) -> f64 {
     let d = DRIVE;
-    e.try_validate().unwrap();
-    let diff = SpeedDifferentiator::try_new(c::<F>(d.tb / d.t)).unwrap();
-    let mut ds = DifferentiatorState::default();
-    let mut es = EstimatorState::default();
+    e.validate().unwrap();
+    let diff = SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+        tb_over_t: c::<F>(d.tb / d.t),
+        fir: None,
+    })
+    .unwrap();
+    let mut ds = SpeedDifferentiatorState::default();
+    let mut es = AccelerationEstimatorState::default();
     let exact = true_accel_torque(d);
     let mut worst: f64 = 0.0;
     for k in 0..SAMPLES {
@@ -66,7 +71,7 @@ fn estimator_error<F: Real>(e: AccelerationEstimator<F>, from: usize, u: f64) ->
         let wm = diff.update(&mut ds, am);
         let mae = e.update(
             &mut es,
-            EstimatorInput {
+            AccelerationEstimatorInput {
                 position: am,
                 speed: wm,
                 torque_ref_prev: c(u),
@@ -228,29 +233,43 @@ fn dob_zero_error<F: Real>(reference: f64, tol: f64) {
     );
     assert!((plant.w - reference).abs() < tol);
     // Steady state: the integral holds only Kw*wR, the DOB carries the load.
-    assert!((out.pi.integral.to_f64() - cas.pi.kw.to_f64() * reference).abs() < tol * 100.0);
-
-    // Contrast (the test can fail): a P-only speed loop (T/TI = 0) keeps the speed error
-    // -m2/Kw without the DOB, and removes it with the DOB.
-    let p_only = ModifiedPi {
-        t_over_ti: F::ZERO,
-        ..cas.pi
-    };
-    let without = Cascade {
-        pi: p_only,
-        dob: None,
-        ..cas
-    };
-    let (out, _, _) = closed_loop(&without, 0.0, m2, 4000);
-    let expected = -m2 / cas.pi.kw.to_f64();
     assert!(
-        (out.speed_meas.to_f64() - expected).abs() < tol * 10.0,
-        "{:?} vs {expected}",
-        out.speed_meas
+        (out.speed_controller.integral.to_f64() - cas.speed_controller.kw.to_f64() * reference)
+            .abs()
+            < tol * 100.0
     );
-    let with = Cascade { pi: p_only, ..cas };
-    let (out, _, _) = closed_loop(&with, 0.0, m2, 4000);
-    assert!(out.speed_meas.to_f64().abs() < tol, "{:?}", out.speed_meas);
+
+    // Contrast (the test can fail): a P speed controller (no integral) keeps the speed error
+    // -m2/Kw without the DOB, and removes it with the DOB. Both P readings: the i-p form with
+    // T/TI = 0 and the P form (the same loop at wR = 0).
+    for p_only in [
+        SpeedController {
+            t_over_ti: F::ZERO,
+            ..cas.speed_controller
+        },
+        with_form(cas, SpeedControllerForm::P).speed_controller,
+    ] {
+        let without = Cascade::try_new(CascadeParams {
+            speed_controller: p_only,
+            dob: None,
+            ..cas.params()
+        })
+        .unwrap();
+        let (out, _, _) = closed_loop(&without, 0.0, m2, 4000);
+        let expected = -m2 / cas.speed_controller.kw.to_f64();
+        assert!(
+            (out.speed_meas.to_f64() - expected).abs() < tol * 10.0,
+            "{:?} vs {expected}",
+            out.speed_meas
+        );
+        let with = Cascade::try_new(CascadeParams {
+            speed_controller: p_only,
+            ..cas.params()
+        })
+        .unwrap();
+        let (out, _, _) = closed_loop(&with, 0.0, m2, 4000);
+        assert!(out.speed_meas.to_f64().abs() < tol, "{:?}", out.speed_meas);
+    }
 }
 
 #[test]
@@ -301,7 +320,7 @@ fn observer_closed_loop_load() {
         prev_u = out.output;
         plant.step(d, out.output, m2);
     }
-    assert!((s.estimator.xhat[2] - m2).abs() < 1e-9);
+    assert!((s.estimator.observer.xhat[2] - m2).abs() < 1e-9);
     assert!((plant.a - 0.01).abs() < 1e-9, "a = {}", plant.a);
 }
 
@@ -311,13 +330,14 @@ fn observer_closed_loop_load() {
 fn speed_step(aw: AntiWindup<f64>) -> (f64, usize, f64) {
     let d = DRIVE;
     let base = cascade::<f64>(d, false, 0.0, d.t + d.tei, None, None, Some(0.5));
-    let cas = Cascade {
-        pi: ModifiedPi {
+    let cas = Cascade::try_new(CascadeParams {
+        speed_controller: SpeedController {
             anti_windup: aw,
-            ..base.pi
+            ..base.speed_controller
         },
-        ..base
-    };
+        ..base.params()
+    })
+    .unwrap();
     let mut plant = RigidPlant::default();
     let mut s = CascadeState::default();
     let (mut peak, mut saturated, mut max_integral) = (0.0f64, 0usize, 0.0f64);
@@ -325,9 +345,12 @@ fn speed_step(aw: AntiWindup<f64>) -> (f64, usize, f64) {
         let out = cas.update(&mut s, input(0.5, plant.a));
         // At the limit (Clamp stops the integral exactly there, so its output is not "cut").
         saturated += (out.output.abs() >= 0.5 * (1.0 - 1e-12)) as usize;
-        assert_eq!(out.pi.saturated, out.pi.unlimited.abs() > 0.5);
+        assert_eq!(
+            out.speed_controller.saturated,
+            out.speed_controller.unlimited.abs() > 0.5
+        );
         peak = peak.max(plant.w);
-        max_integral = max_integral.max(s.pi.integral.abs());
+        max_integral = max_integral.max(s.speed_controller.integral.abs());
         assert!(out.output.abs() <= 0.5);
         plant.step(d, out.output, 0.0);
     }
@@ -359,7 +382,7 @@ fn anti_windup_limits_overshoot() {
     );
     // With anti-windup the integral stays near the limit plus Kw*wR and the overshoot is small.
     let kw = cascade::<f64>(DRIVE, false, 0.0, 1.5e-3, None, None, None)
-        .pi
+        .speed_controller
         .kw;
     for (os, i) in [(os_clamp, i_clamp), (os_back, i_back)] {
         assert!(os < os_none / 3.0 && os < 0.1, "{os}");
@@ -386,23 +409,35 @@ fn random_observer() -> impl Strategy<Value = Observer<f64>> {
         prop::array::uniform4(-10.0..10.0f64),
         -10.0..10.0f64,
     )
-        .prop_map(|(n, phi, gamma, c3, l, out, out_u)| Observer {
-            n,
-            phi,
-            gamma,
-            c: [1.0, c3[0], c3[1], c3[2]],
-            l,
-            out,
-            out_u,
+        .prop_map(|(n, phi, gamma, c3, l, out, out_u)| {
+            Observer::try_new(ObserverParams {
+                n,
+                phi,
+                gamma,
+                c: [1.0, c3[0], c3[1], c3[2]],
+                l,
+                out,
+                out_u,
+            })
+            .unwrap()
         })
 }
 
 fn random_estimator() -> impl Strategy<Value = AccelerationEstimator<f64>> {
     prop_oneof![
         Just(AccelerationEstimator::Ideal),
-        (1e-3..1e4f64).prop_map(|tm_over_t| AccelerationEstimator::Difference { tm_over_t }),
-        (0.0..0.999f64, 1e-3..1e4f64)
-            .prop_map(|(pole, gain)| AccelerationEstimator::FilteredDifference { pole, gain }),
+        (1e-3..1e4f64).prop_map(|tm_over_t| AccelerationEstimator::Difference(
+            DifferenceEstimator::try_new(DifferenceEstimatorParams { tm_over_t }).unwrap()
+        )),
+        (0.0..0.999f64, 1e-3..1e4f64).prop_map(|(pole, gain)| {
+            AccelerationEstimator::FilteredDifference(
+                FilteredDifferenceEstimator::try_new(FilteredDifferenceEstimatorParams {
+                    pole,
+                    gain,
+                })
+                .unwrap(),
+            )
+        }),
         // Stable pole pair (radius < 0.99, any angle) and a zero-DC-gain numerator.
         (
             0.0..0.99f64,
@@ -411,10 +446,13 @@ fn random_estimator() -> impl Strategy<Value = AccelerationEstimator<f64>> {
             -1e5..1e5f64
         )
             .prop_map(|(r, th, b0, b1)| {
-                AccelerationEstimator::DoubleDerivative(Biquad {
-                    b: [b0, b1, -(b0 + b1)],
-                    a: [-2.0 * r * th.cos(), r * r],
-                })
+                AccelerationEstimator::DoubleDerivative(
+                    Biquad::try_new(BiquadParams {
+                        b: [b0, b1, -(b0 + b1)],
+                        a: [-2.0 * r * th.cos(), r * r],
+                    })
+                    .unwrap(),
+                )
             }),
         random_observer().prop_map(AccelerationEstimator::Observer),
     ]
@@ -423,29 +461,45 @@ fn random_estimator() -> impl Strategy<Value = AccelerationEstimator<f64>> {
 fn to_f32_estimator(e: &AccelerationEstimator<f64>) -> AccelerationEstimator<f32> {
     match *e {
         AccelerationEstimator::Ideal => AccelerationEstimator::Ideal,
-        AccelerationEstimator::Difference { tm_over_t } => AccelerationEstimator::Difference {
-            tm_over_t: tm_over_t as f32,
-        },
-        AccelerationEstimator::FilteredDifference { pole, gain } => {
-            AccelerationEstimator::FilteredDifference {
-                pole: pole as f32,
-                gain: gain as f32,
-            }
-        }
+        AccelerationEstimator::Difference(d) => AccelerationEstimator::Difference(
+            DifferenceEstimator::try_new(DifferenceEstimatorParams {
+                tm_over_t: d.tm_over_t as f32,
+            })
+            .unwrap(),
+        ),
+        AccelerationEstimator::FilteredDifference(d) => AccelerationEstimator::FilteredDifference(
+            FilteredDifferenceEstimator::try_new(FilteredDifferenceEstimatorParams {
+                pole: d.pole as f32,
+                gain: d.gain as f32,
+            })
+            .unwrap(),
+        ),
         AccelerationEstimator::DoubleDerivative(b) => {
             let b0 = b.b[0] as f32;
             let b1 = b.b[1] as f32;
-            AccelerationEstimator::DoubleDerivative(Biquad {
-                b: [b0, b1, -(b0 + b1)],
-                a: b.a.map(|x| x as f32),
-            })
+            AccelerationEstimator::DoubleDerivative(
+                Biquad::try_new(BiquadParams {
+                    b: [b0, b1, -(b0 + b1)],
+                    a: b.a.map(|x| x as f32),
+                })
+                .unwrap(),
+            )
         }
         AccelerationEstimator::Observer(o) => AccelerationEstimator::Observer(observer_to(&o)),
     }
 }
 
-fn random_pi() -> impl Strategy<Value = ModifiedPi<f64>> {
+fn random_form() -> impl Strategy<Value = SpeedControllerForm> {
+    prop_oneof![
+        Just(SpeedControllerForm::Ip),
+        Just(SpeedControllerForm::Pi),
+        Just(SpeedControllerForm::P),
+    ]
+}
+
+fn random_controller() -> impl Strategy<Value = SpeedController<f64>> {
     (
+        random_form(),
         0.0..10.0f64,
         0.0..100.0f64,
         0.0..10.0f64,
@@ -456,23 +510,26 @@ fn random_pi() -> impl Strategy<Value = ModifiedPi<f64>> {
             (0.0..=1.0f64).prop_map(|gain| AntiWindup::BackCalculation { gain }),
         ],
     )
-        .prop_map(
-            |(t_over_ti, kw, km, torque_limit, anti_windup)| ModifiedPi {
-                t_over_ti,
+        .prop_map(|(form, t_over_ti, kw, km, output_limit, anti_windup)| {
+            SpeedController::try_new(SpeedControllerParams {
+                form,
+                t_over_ti: if form.has_integral() { t_over_ti } else { 0.0 },
                 kw,
                 km,
-                torque_limit,
+                output_limit,
                 anti_windup,
-            },
-        )
+            })
+            .unwrap()
+        })
 }
 
-fn pi_to_f32(p: &ModifiedPi<f64>) -> ModifiedPi<f32> {
-    ModifiedPi {
+fn controller_to_f32(p: &SpeedController<f64>) -> SpeedController<f32> {
+    SpeedController::try_new(SpeedControllerParams {
+        form: p.form,
         t_over_ti: p.t_over_ti as f32,
         kw: p.kw as f32,
         km: p.km as f32,
-        torque_limit: p.torque_limit.map(|x| x as f32),
+        output_limit: p.output_limit.map(|x| x as f32),
         anti_windup: match p.anti_windup {
             AntiWindup::None => AntiWindup::None,
             AntiWindup::Clamp => AntiWindup::Clamp,
@@ -480,36 +537,80 @@ fn pi_to_f32(p: &ModifiedPi<f64>) -> ModifiedPi<f32> {
                 AntiWindup::BackCalculation { gain: gain as f32 }
             }
         },
-    }
+    })
+    .unwrap()
+}
+
+/// FIR coefficients: 1..=8 weights in [-0.5, 1] normalized to sum 1 (the first weight >= 0.5 so
+/// that the sum stays away from 0).
+fn random_fir() -> impl Strategy<Value = Vec<f64>> {
+    (
+        0.5..1.0f64,
+        prop::collection::vec(-0.5..1.0f64, 0..MAX_FIR_TAPS),
+    )
+        .prop_map(|(c0, rest)| {
+            let mut c = vec![c0];
+            c.extend(rest.iter().map(|&x| x / 8.0));
+            let sum: f64 = c.iter().sum();
+            c.iter().map(|&x| x / sum).collect()
+        })
+}
+
+fn speed_differentiator<F: Real>(tb_over_t: f64, fir: Option<&[f64]>) -> SpeedDifferentiator<F> {
+    let taps: Option<Vec<F>> = fir.map(|f| f.iter().map(|&x| c(x)).collect());
+    SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+        tb_over_t: c(tb_over_t),
+        fir: taps.map(|t| PositionFir::try_new(PositionFirParams { coefficients: &t }).unwrap()),
+    })
+    .unwrap()
+}
+
+/// The scalar parts of one random configuration (f64; converted for f32).
+#[derive(Clone, Debug)]
+struct Parts {
+    ka: f64,
+    tb_over_t: f64,
+    fir: Option<Vec<f64>>,
+    dob: (f64, f64),
+    output_gain: f64,
 }
 
 /// Step every component over a sequence; assert every output is finite. Returns nothing: a
 /// non-finite value fails the test.
 fn all_components_finite<F: Real>(
-    ka: F,
-    tb_over_t: F,
-    pi: ModifiedPi<F>,
+    p: &Parts,
+    controller: SpeedController<F>,
     est: AccelerationEstimator<F>,
-    dob: DisturbanceObserver<F>,
     seq: &[[f64; 4]],
 ) -> Result<(), TestCaseError> {
-    let p = PositionP::try_new(ka).unwrap();
-    let diff = SpeedDifferentiator::try_new(tb_over_t).unwrap();
-    pi.validate().unwrap();
-    est.try_validate().unwrap();
-    dob.validate().unwrap();
-    let mut ds = DifferentiatorState::default();
-    let mut ps = PiState::default();
-    let mut es = EstimatorState::default();
-    let mut bs = DobState::default();
+    let pp = PositionP::try_new(PositionPParams { ka: c(p.ka) }).unwrap();
+    let diff = speed_differentiator::<F>(p.tb_over_t, p.fir.as_deref());
+    let dob = DisturbanceObserver::try_new(DisturbanceObserverParams {
+        pole: c(p.dob.0),
+        gain: c(p.dob.1),
+    })
+    .unwrap();
+    controller.validate().unwrap();
+    est.validate().unwrap();
+    let mut ds = SpeedDifferentiatorState::default();
+    let mut ps = SpeedControllerState::default();
+    let mut es = AccelerationEstimatorState::default();
+    let mut bs = DisturbanceObserverState::default();
     for x in seq {
         let [a, b, u, m] = x.map(c::<F>);
-        prop_assert!(p.update(a, b).is_finite());
+        let wr = pp.update(
+            &mut PositionPState,
+            PositionPInput {
+                reference: a,
+                position: b,
+            },
+        );
+        prop_assert!(wr.is_finite());
         let wm = diff.update(&mut ds, a);
         prop_assert!(wm.is_finite());
-        let o = pi.update(
+        let o = controller.update(
             &mut ps,
-            PiInput {
+            SpeedControllerInput {
                 speed_ref: b,
                 speed_meas: wm,
                 accel_torque: u,
@@ -517,7 +618,7 @@ fn all_components_finite<F: Real>(
             },
         );
         prop_assert!(o.output.is_finite() && o.unlimited.is_finite() && ps.integral.is_finite());
-        if let Some(limit) = pi.torque_limit {
+        if let Some(limit) = controller.output_limit {
             // The limit holds, and the flag says exactly when it cut.
             prop_assert!(o.output.abs() <= limit);
             prop_assert_eq!(o.saturated, o.unlimited.abs() > limit);
@@ -526,7 +627,7 @@ fn all_components_finite<F: Real>(
         }
         let e = est.update(
             &mut es,
-            EstimatorInput {
+            AccelerationEstimatorInput {
                 position: a,
                 speed: wm,
                 torque_ref_prev: u,
@@ -534,22 +635,34 @@ fn all_components_finite<F: Real>(
             },
         );
         prop_assert!(e.is_finite());
-        prop_assert!(dob.estimate(&bs, wm).is_finite());
-        dob.advance(&mut bs, wm, u);
-        prop_assert!(bs.y.is_finite());
+        let m2e = dob.update(
+            &mut bs,
+            DisturbanceObserverInput {
+                speed: wm,
+                torque_ref_prev: u,
+            },
+        );
+        prop_assert!(m2e.is_finite() && bs.y.is_finite());
     }
     // The cascade feeds its own output back (m1R[k-1] into the observer, m1R[k] into the DOB), so
     // a random, unstable combination may grow over many samples: a property of the design, not of
     // the step. The step itself: from any bounded state and bounded inputs, a finite output and a
     // finite next state.
-    let cas = Cascade::try_new(Mode::Position(p), diff, pi, Some(est), Some(dob)).unwrap();
-    for cas in [
-        cas,
-        Cascade {
-            mode: Mode::Speed,
-            ..cas
-        },
-    ] {
+    let cas = Cascade::try_new(CascadeParams {
+        mode: Mode::Position(pp),
+        differentiator: diff,
+        speed_controller: controller,
+        estimator: Some(est),
+        dob: Some(dob),
+        output_gain: c(p.output_gain),
+    })
+    .unwrap();
+    let speed = Cascade::try_new(CascadeParams {
+        mode: Mode::Speed,
+        ..cas.params()
+    })
+    .unwrap();
+    for cas in [cas, speed] {
         for (i, x) in seq.iter().enumerate() {
             let n = cas.state_len();
             let state: Vec<F> = (0..n).map(|j| c(seq[(i + j) % seq.len()][j % 4])).collect();
@@ -561,11 +674,13 @@ fn all_components_finite<F: Real>(
                     reference: c(x[0]),
                     position: c(x[1]),
                     measured_accel_torque: c(x[2]),
+                    injected: c(x[3]),
                 },
             );
             prop_assert!(
                 o.output.is_finite() && o.speed_meas.is_finite() && o.speed_ref.is_finite()
             );
+            prop_assert!(o.applied.is_finite() && o.controller_output.is_finite());
             prop_assert!(
                 o.accel_estimate.unwrap().is_finite()
                     && o.disturbance_estimate.unwrap().is_finite()
@@ -578,6 +693,16 @@ fn all_components_finite<F: Real>(
     Ok(())
 }
 
+/// Every benchmark structure and every variant of the drive's own controller.
+fn bench_structures<F: Real>(
+    position: bool,
+    limit: Option<f64>,
+) -> Vec<(&'static str, Cascade<F>)> {
+    let mut v = structures::<F>(DRIVE, position, limit);
+    v.extend(variants::<F>(DRIVE, position, limit));
+    v
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -585,16 +710,17 @@ proptest! {
     fn components_never_non_finite(
         ka in 1e-3..1e3f64,
         tb_over_t in 1.0..1e4f64,
-        pi in random_pi(),
+        fir in prop::option::of(random_fir()),
+        controller in random_controller(),
         est in random_estimator(),
         dob_pole in 0.0..0.999f64,
         dob_gain in 1e-3..1e3f64,
+        output_gain in 1e-2..1e2f64,
         seq in prop::collection::vec(prop::array::uniform4(bounded()), 1..64),
     ) {
-        let dob = DisturbanceObserver { pole: dob_pole, gain: dob_gain };
-        all_components_finite(ka, tb_over_t, pi, est, dob, &seq)?;
-        let dob32 = DisturbanceObserver { pole: dob_pole as f32, gain: dob_gain as f32 };
-        all_components_finite(ka as f32, tb_over_t as f32, pi_to_f32(&pi), to_f32_estimator(&est), dob32, &seq)?;
+        let p = Parts { ka, tb_over_t, fir, dob: (dob_pole, dob_gain), output_gain };
+        all_components_finite::<f64>(&p, controller, est, &seq)?;
+        all_components_finite::<f32>(&p, controller_to_f32(&controller), to_f32_estimator(&est), &seq)?;
     }
 
     /// The realistic structures of the benchmark in closed loop with the rigid plant, random
@@ -614,17 +740,78 @@ proptest! {
                     reference: c(x[0]),
                     position: c(plant.a + 1e-4 * x[1]),
                     measured_accel_torque: c(x[2]),
+                    injected: c(0.01 * x[1]),
                 });
                 prop_assert!(o.output.is_finite());
                 plant.step(DRIVE, o.output.to_f64(), x[2]);
             }
             Ok(())
         }
-        for (_, cas) in structures::<f64>(DRIVE, position, limit) {
+        for (_, cas) in bench_structures::<f64>(position, limit) {
             run(&cas, &seq)?;
         }
-        for (_, cas) in structures::<f32>(DRIVE, position, limit) {
+        for (_, cas) in bench_structures::<f32>(position, limit) {
             run(&cas, &seq)?;
+        }
+    }
+
+    /// Without a limit every form is linear in (integral state, inputs): superposition to 1e-12
+    /// of the magnitudes involved, homogeneity (scaling by 2) bit for bit.
+    #[test]
+    fn controller_forms_are_linear_without_limit(
+        form in random_form(),
+        gains in prop::array::uniform3(0.0..10.0f64),
+        i in prop::array::uniform2(bounded()),
+        x in prop::array::uniform4(bounded()),
+        y in prop::array::uniform4(bounded()),
+    ) {
+        let sc = SpeedController::try_new(SpeedControllerParams {
+            form,
+            t_over_ti: if form.has_integral() { gains[0] } else { 0.0 },
+            kw: gains[1],
+            km: gains[2],
+            output_limit: None,
+            anti_windup: AntiWindup::Clamp,
+        }).unwrap();
+        let inp = |v: [f64; 4]| SpeedControllerInput {
+            speed_ref: v[0], speed_meas: v[1], accel_torque: v[2], disturbance: v[3],
+        };
+        let step = |i0: f64, v: [f64; 4]| {
+            let mut s = SpeedControllerState { integral: i0 };
+            let o = sc.update(&mut s, inp(v));
+            (o.output, s.integral)
+        };
+        let (u1, s1) = step(i[0], x);
+        let (u2, s2) = step(i[1], y);
+        let xy: [f64; 4] = core::array::from_fn(|k| x[k] + y[k]);
+        let (u12, s12) = step(i[0] + i[1], xy);
+        let scale = [u1, u2, u12, s1, s2, s12, 1.0].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        prop_assert!((u12 - (u1 + u2)).abs() <= 1e-12 * scale);
+        prop_assert!((s12 - (s1 + s2)).abs() <= 1e-12 * scale);
+        let (u2x, s2x) = step(2.0 * i[0], x.map(|v| 2.0 * v));
+        prop_assert_eq!((u2x, s2x), (2.0 * u1, 2.0 * s1));
+        if form == SpeedControllerForm::P {
+            prop_assert_eq!(s1, i[0]); // no integral: the state is not touched
+        }
+    }
+
+    /// The FIR speed is `(TB/T)(af[k] - af[k-1])` with `af[k] = sum_i c_i am[k-i]` and
+    /// `am[-i] = am[0]` (the literal formula, in f64 to 1e-9 of the position scale times TB/T).
+    #[test]
+    fn fir_speed_is_the_difference_of_the_filtered_position(
+        fir in random_fir(),
+        tb_over_t in 1.0..1e3f64,
+        seq in prop::collection::vec(-1.0..1.0f64, 1..50),
+    ) {
+        let d = speed_differentiator::<f64>(tb_over_t, Some(&fir));
+        let mut s = SpeedDifferentiatorState::default();
+        let am = |k: isize| seq[k.max(0) as usize];
+        let af = |k: isize| -> f64 { fir.iter().enumerate().map(|(i, c)| c * am(k - i as isize)).sum() };
+        let scale: f64 = fir.iter().map(|c| c.abs()).sum();
+        for k in 0..seq.len() as isize {
+            let wm = d.update(&mut s, seq[k as usize]);
+            let literal = tb_over_t * (af(k) - af(k - 1));
+            prop_assert!((wm - literal).abs() <= 1e-12 * tb_over_t * scale * 8.0, "k = {}", k);
         }
     }
 }
@@ -633,14 +820,20 @@ proptest! {
 #[test]
 fn cascade_passes_non_finite() {
     for limit in [None, Some(1.0)] {
-        for (name, cas) in structures::<f64>(DRIVE, true, limit) {
+        for (name, cas) in bench_structures::<f64>(true, limit) {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-                for which in 0..2 {
+                for which in 0..3 {
                     let mut s = CascadeState::default();
                     cas.update(&mut s, input(0.0, 0.0));
-                    let mut x = [0.0, 0.0];
+                    let mut x = [0.0, 0.0, 0.0];
                     x[which] = bad;
-                    let o = cas.update(&mut s, input(x[0], x[1]));
+                    let o = cas.update(
+                        &mut s,
+                        CascadeInput {
+                            injected: x[2],
+                            ..input(x[0], x[1])
+                        },
+                    );
                     assert!(
                         !o.output.is_finite(),
                         "{name} {limit:?} {bad} input {which}"
@@ -677,6 +870,7 @@ fn probe<F: Real>(cas: &Cascade<F>, x: &[F], u: [F; 3]) -> (F, Vec<F>) {
             reference: u[0],
             position: u[1],
             measured_accel_torque: u[2],
+            injected: F::ZERO,
         },
     );
     let mut next = vec![F::ZERO; CascadeState::<F>::MAX_STATES];
@@ -685,10 +879,22 @@ fn probe<F: Real>(cas: &Cascade<F>, x: &[F], u: [F; 3]) -> (F, Vec<F>) {
     (o.output, next)
 }
 
+/// The largest layout: 8 FIR taps, B with the 4-state observer, C (15 states).
+fn largest<F: Real>(position: bool, limit: Option<f64>) -> Cascade<F> {
+    let bc = structures::<F>(DRIVE, position, limit)[8].1;
+    with_fir(bc, &[0.125; 8])
+}
+
 fn all_structures<F: Real>(limit: Option<f64>) -> Vec<(String, Cascade<F>)> {
     let mut v = Vec::new();
     for position in [false, true] {
-        for (name, cas) in structures::<F>(DRIVE, position, limit) {
+        let mut list = bench_structures::<F>(position, limit);
+        list.push(("B-observer4+C-fir8", largest(position, limit)));
+        list.push((
+            "B-observer4+C-p-fir8",
+            with_form(largest(position, limit), SpeedControllerForm::P),
+        ));
+        for (name, cas) in list {
             v.push((
                 format!("{name} {}", if position { "position" } else { "speed" }),
                 cas,
@@ -700,9 +906,11 @@ fn all_structures<F: Real>(limit: Option<f64>) -> Vec<(String, Cascade<F>)> {
 
 fn export_round_trip<F: Real>() {
     let mut rng = Rng(1);
+    let mut longest = 0;
     for (name, cas) in all_structures::<F>(None) {
         let n = cas.state_len();
         assert!(n <= CascadeState::<F>::MAX_STATES);
+        longest = longest.max(n);
         let x: Vec<F> = (0..n).map(|_| c(rng.next())).collect();
         let mut s = CascadeState::default();
         s.import(&cas, &x);
@@ -713,36 +921,58 @@ fn export_round_trip<F: Real>() {
         // full of NaN gives bit-identical results.
         let nan = c::<F>(f64::NAN);
         let mut garbage = CascadeState {
-            differentiator: DifferentiatorState {
+            differentiator: SpeedDifferentiatorState {
                 previous: nan,
+                history: [nan; MAX_FIR_TAPS - 1],
                 primed: false,
             },
-            pi: PiState { integral: nan },
-            estimator: EstimatorState {
+            speed_controller: SpeedControllerState { integral: nan },
+            estimator: AccelerationEstimatorState {
+                difference: DifferenceEstimatorState { speed_prev: nan },
+                filtered_difference: FilteredDifferenceEstimatorState {
+                    speed_prev: nan,
+                    y1: nan,
+                },
+                biquad: BiquadState {
+                    x1: nan,
+                    x2: nan,
+                    y1: nan,
+                    y2: nan,
+                    primed: false,
+                },
+                observer: ObserverState {
+                    xhat: [nan; 4],
+                    primed: false,
+                },
+            },
+            dob: DisturbanceObserverState {
+                y: nan,
                 speed_prev: nan,
-                y1: nan,
-                y2: nan,
-                x1: nan,
-                x2: nan,
-                xhat: [nan; 4],
-                primed: false,
             },
-            dob: DobState { y: nan },
             torque_ref_prev: nan,
         };
         garbage.import(&cas, &x);
         let u = input::<F>(0.3, -0.2);
-        let a = cas.update(&mut s, u);
-        let b = cas.update(&mut garbage, u);
-        assert_eq!(
-            a.output.to_f64().to_bits(),
-            b.output.to_f64().to_bits(),
-            "{name}"
-        );
-        // position_like marks exactly the differentiator, biquad taps and observer position.
+        for _ in 0..3 {
+            let a = cas.update(&mut s, u);
+            let b = cas.update(&mut garbage, u);
+            assert_eq!(
+                a.output.to_f64().to_bits(),
+                b.output.to_f64().to_bits(),
+                "{name}"
+            );
+        }
+        // position_like marks exactly the differentiator, biquad taps and observer position (the
+        // FIR history holds position differences).
         let mut marks = vec![false; n];
         assert_eq!(s.position_like(&cas, &mut marks), n);
-        assert!(marks[0] && !marks[1], "{name}");
+        assert!(marks[0], "{name}");
+        assert!(
+            !marks[1..]
+                .iter()
+                .take(cas.differentiator.state_len())
+                .any(|&m| m)
+        );
         let expected = match &cas.estimator {
             Some(AccelerationEstimator::DoubleDerivative(_)) => 3,
             Some(AccelerationEstimator::Observer(_)) => 2,
@@ -750,6 +980,7 @@ fn export_round_trip<F: Real>() {
         };
         assert_eq!(marks.iter().filter(|&&m| m).count(), expected, "{name}");
     }
+    assert_eq!(longest, CascadeState::<F>::MAX_STATES);
 }
 
 #[test]
@@ -762,7 +993,28 @@ fn export_round_trip_f32() {
     export_round_trip::<f32>();
 }
 
-/// With `torque_limit: None` the step is linear in (state, inputs): homogeneity is checked
+/// The export order, entry by entry, for the largest layout and for the P form (no integral).
+#[test]
+fn export_order() {
+    let cas = largest::<f64>(false, None);
+    let mut s = CascadeState::default();
+    s.differentiator.previous = 1.0;
+    s.differentiator.history = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0];
+    s.speed_controller.integral = 9.0;
+    s.estimator.observer.xhat = [10.0, 11.0, 12.0, 13.0];
+    s.dob.y = 14.0;
+    s.torque_ref_prev = 15.0;
+    let mut out = [0.0; CascadeState::<f64>::MAX_STATES];
+    assert_eq!(s.export(&cas, &mut out), 15);
+    assert_eq!(out, core::array::from_fn(|i| (i + 1) as f64));
+    let p = with_form(with_fir(cas, &[0.5, 0.5]), SpeedControllerForm::P);
+    assert_eq!(p.state_len(), 1 + 1 + 4 + 1 + 1);
+    let mut out = [0.0; 8];
+    s.export(&p, &mut out);
+    assert_eq!(out, [1.0, 2.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0]);
+}
+
+/// With `output_limit: None` the step is linear in (state, inputs): homogeneity is checked
 /// bit-exactly (scaling by 2 is exact in binary floating point), superposition to `tol` of the
 /// largest magnitude involved (a few roundings of sums: 1e-12 in f64, 1e-5 in f32).
 fn cascade_step_is_linear<F: Real>(tol: f64) {
@@ -821,35 +1073,44 @@ fn cascade_step_is_linear_without_limit() {
 }
 
 /// The cascade is exactly the composition of its parts in the documented order (bit for bit),
-/// for every structure, with a limit that cuts at times, over a random run.
+/// for every structure, with a limit that cuts at times and an injected signal, over a random run.
+/// The DOB is stepped standalone (advance with `m1R[k-1]`, `wm[k-1]`, then estimate): the same
+/// arithmetic as the cascade's two phases.
 fn cascade_equals_composition<F: Real>() {
     let mut rng = Rng(3);
     for limit in [None, Some(0.5)] {
         for (name, cas) in all_structures::<F>(limit) {
             let mut s = CascadeState::default();
-            let (mut ds, mut es, mut ps, mut bs) = (
-                DifferentiatorState::default(),
-                EstimatorState::default(),
-                PiState::default(),
-                DobState::default(),
-            );
+            let mut ds = SpeedDifferentiatorState::default();
+            let mut es = AccelerationEstimatorState::default();
+            let mut ps = SpeedControllerState::default();
+            let mut bs = DisturbanceObserverState::default();
+            let g = cas.output_gain();
+            let inv = F::ONE / g;
             let mut u_prev = F::ZERO;
             for _ in 0..300 {
                 let inp = CascadeInput {
                     reference: c(rng.next()),
                     position: c(0.01 * rng.next()),
                     measured_accel_torque: c(rng.next()),
+                    injected: c(0.1 * rng.next()),
                 };
                 let o = cas.update(&mut s, inp);
                 let wm = cas.differentiator.update(&mut ds, inp.position);
                 let wr = match &cas.mode {
                     Mode::Speed => inp.reference,
-                    Mode::Position(p) => p.update(inp.reference, inp.position),
+                    Mode::Position(p) => p.update(
+                        &mut PositionPState,
+                        PositionPInput {
+                            reference: inp.reference,
+                            position: inp.position,
+                        },
+                    ),
                 };
                 let mae = cas.estimator.map(|e| {
                     e.update(
                         &mut es,
-                        EstimatorInput {
+                        AccelerationEstimatorInput {
                             position: inp.position,
                             speed: wm,
                             torque_ref_prev: u_prev,
@@ -857,27 +1118,35 @@ fn cascade_equals_composition<F: Real>() {
                         },
                     )
                 });
-                let m2e = cas.dob.map(|d| d.estimate(&bs, wm));
-                let pi = cas.pi.update(
+                let m2e = cas.dob.map(|d| {
+                    d.update(
+                        &mut bs,
+                        DisturbanceObserverInput {
+                            speed: wm,
+                            torque_ref_prev: u_prev,
+                        },
+                    )
+                });
+                let sc = cas.speed_controller.update(
                     &mut ps,
-                    PiInput {
+                    SpeedControllerInput {
                         speed_ref: wr,
                         speed_meas: wm,
-                        accel_torque: mae.unwrap_or(F::ZERO),
-                        disturbance: m2e.unwrap_or(F::ZERO),
+                        accel_torque: mae.unwrap_or(F::ZERO) * inv,
+                        disturbance: m2e.unwrap_or(F::ZERO) * inv,
                     },
                 );
-                if let Some(d) = &cas.dob {
-                    d.advance(&mut bs, wm, pi.output);
-                }
-                u_prev = pi.output;
+                let applied = sc.output + inp.injected;
+                u_prev = g * applied;
                 let expected = CascadeOutput {
                     speed_ref: wr,
                     speed_meas: wm,
                     accel_estimate: mae,
                     disturbance_estimate: m2e,
-                    pi,
-                    output: pi.output,
+                    speed_controller: sc,
+                    controller_output: sc.output,
+                    applied,
+                    output: u_prev,
                 };
                 assert_eq!(o, expected, "{name} {limit:?}");
             }
@@ -903,7 +1172,9 @@ fn cascade_equals_composition_f32() {
 #[test]
 fn position_like_is_offset_invariant_in_speed_mode() {
     let mut rng = Rng(11);
-    for (name, cas) in structures::<f64>(DRIVE, false, None) {
+    let mut list = bench_structures::<f64>(false, None);
+    list.push(("B-observer4+C-fir8", largest(false, None)));
+    for (name, cas) in list {
         let n = cas.state_len();
         let mut marks = vec![false; n];
         CascadeState::<f64>::default().position_like(&cas, &mut marks);
@@ -973,6 +1244,87 @@ fn fixture_structures_settle() {
     }
 }
 
+/// The variants settle too: with an integral on the reference with the load as torque; the P form
+/// (no integral) with its proportional droop. Speed mode: `w = wR - m2/Kw`; position mode: the
+/// P speed loop needs `wR = m2/Kw`, i.e. a position error `m2/(Kw Ka)`. 4000 samples (the FIR
+/// filters add lag).
+#[test]
+fn variants_settle() {
+    let m2 = 0.1;
+    for position in [false, true] {
+        for (name, cas) in variants::<f64>(DRIVE, position, None) {
+            let (out, _, plant) = closed_loop(&cas, 0.01, m2, 4000);
+            assert!(
+                (out.output - m2).abs() < 1e-9,
+                "{name} {position}: {}",
+                out.output
+            );
+            let kw = cas.speed_controller.kw;
+            let err = match (position, cas.speed_controller.form) {
+                (false, SpeedControllerForm::P) => plant.w - (0.01 - m2 / kw),
+                (false, _) => plant.w - 0.01,
+                (true, SpeedControllerForm::P) => {
+                    let ka = match cas.mode {
+                        Mode::Position(p) => p.ka,
+                        Mode::Speed => unreachable!(),
+                    };
+                    plant.a - (0.01 - m2 / (kw * ka))
+                }
+                (true, _) => plant.a - 0.01,
+            };
+            assert!(err.abs() < 1e-9, "{name} {position}: {err}");
+        }
+    }
+}
+
+/// The output gain is only a change of units: the cascade with `g = 2^j` and every controller
+/// gain and the limit divided by `g` gives the same torque bit for bit (scaling by a power of 2 is
+/// exact), with the limit cutting at times, and `applied = m1R / g`.
+#[test]
+fn output_gain_is_a_change_of_units() {
+    fn run<F: Real>() {
+        for limit in [None, Some(0.05)] {
+            for position in [false, true] {
+                for (name, base) in bench_structures::<F>(position, limit) {
+                    if base.output_gain() != F::ONE {
+                        continue;
+                    }
+                    for g in [0.25, 2.0, 8.0] {
+                        let scaled = with_gain(base, g);
+                        let (mut s1, mut s2) = (CascadeState::default(), CascadeState::default());
+                        let mut plant = RigidPlant::default();
+                        for k in 0..600 {
+                            let inp = input::<F>(if k < 300 { 0.01 } else { -0.02 }, plant.a);
+                            let a = base.update(
+                                &mut s1,
+                                CascadeInput {
+                                    injected: c(0.001),
+                                    ..inp
+                                },
+                            );
+                            let b = scaled.update(
+                                &mut s2,
+                                CascadeInput {
+                                    injected: c(0.001 / g),
+                                    ..inp
+                                },
+                            );
+                            let inv = c::<F>(1.0 / g);
+                            assert_eq!(b.output, a.output, "{name} g = {g} k = {k}");
+                            assert_eq!(b.applied, a.applied * inv, "{name} g = {g} k = {k}");
+                            assert_eq!(b.controller_output, a.controller_output * inv);
+                            assert_eq!(b.speed_controller.saturated, a.speed_controller.saturated);
+                            plant.step(DRIVE, b.output.to_f64(), 0.02);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    run::<f64>();
+    run::<f32>();
+}
+
 /// x86-64 MXCSR access (the denormal-operand flag DE, bit 1, is sticky).
 #[cfg(target_arch = "x86_64")]
 mod mxcsr {
@@ -1015,15 +1367,25 @@ fn no_subnormal_operands<F: Real>() {
     assert!(tiny != F::ZERO && tiny.abs() < c(1e-30));
     for position in [false, true] {
         for limit in [None, Some(3.0)] {
-            for (name, base) in structures::<F>(DRIVE, position, limit) {
+            for (name, base) in bench_structures::<F>(position, limit) {
                 for aw in [
                     AntiWindup::None,
                     AntiWindup::Clamp,
                     AntiWindup::BackCalculation { gain: c(0.5) },
                 ] {
                     let mut cas = base;
-                    cas.pi.anti_windup = AntiWindup::BackCalculation { gain: tiny };
-                    cas.pi.anti_windup = aw;
+                    cas.speed_controller.anti_windup = AntiWindup::BackCalculation { gain: tiny };
+                    cas.speed_controller.anti_windup = aw;
+                    if cas.differentiator.fir.is_none() {
+                        let junk = [F::ONE, tiny, -tiny];
+                        cas.differentiator.fir = Some(
+                            PositionFir::try_new(PositionFirParams {
+                                coefficients: &junk,
+                            })
+                            .unwrap(),
+                        );
+                        cas.differentiator.fir = None;
+                    }
                     if cas.dob.is_none() {
                         cas.dob = Some(DisturbanceObserver {
                             pole: tiny,
@@ -1056,8 +1418,8 @@ fn no_subnormal_operands<F: Real>() {
                         cas.mode = Mode::Speed;
                     }
                     if limit.is_none() {
-                        cas.pi.torque_limit = Some(tiny);
-                        cas.pi.torque_limit = None;
+                        cas.speed_controller.output_limit = Some(tiny);
+                        cas.speed_controller.output_limit = None;
                     }
                     let cas = std::hint::black_box(cas);
                     let mut s = CascadeState::default();
@@ -1087,4 +1449,224 @@ fn no_subnormal_operands<F: Real>() {
 fn no_subnormal_operands_from_absent_parts() {
     no_subnormal_operands::<f32>();
     no_subnormal_operands::<f64>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bit-identity of the paper's configuration (i-p form, eq. (1), output gain 1, nothing injected)
+// with the formulas as they were before the speed-controller forms, FIR filter and output gain
+// existed: a reference implementation of that step, written out here.
+
+mod before {
+    use stiction_control::*;
+
+    /// The state of the former cascade.
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct State<F> {
+        pub previous: F,
+        pub primed: bool,
+        pub integral: F,
+        pub estimator: AccelerationEstimatorState<F>,
+        pub dob_y: F,
+        pub torque_ref_prev: F,
+    }
+
+    /// The former `ModifiedPi::update` (integral on the error, proportional on the feedback,
+    /// `torque_limit`, anti-windup): returns (integral, unlimited, output, saturated).
+    fn modified_pi<F: Real>(
+        pi: &SpeedController<F>,
+        state_integral: &mut F,
+        speed_ref: F,
+        speed_meas: F,
+        accel_torque: F,
+        disturbance: F,
+    ) -> (F, F, F, bool) {
+        let increment = pi.t_over_ti * (speed_ref - speed_meas);
+        let proportional = -(pi.kw * speed_meas);
+        let acceleration = -(pi.km * accel_torque);
+        let rest = proportional + acceleration + disturbance;
+        let mut integral = *state_integral + increment;
+        let mut unlimited = integral + rest;
+        let Some(limit) = pi.output_limit else {
+            *state_integral = integral;
+            return (integral, unlimited, unlimited, false);
+        };
+        if let AntiWindup::Clamp = pi.anti_windup
+            && increment.is_finite()
+        {
+            if increment > F::ZERO && unlimited > limit {
+                let room = limit - rest;
+                integral = if room > *state_integral {
+                    room
+                } else {
+                    *state_integral
+                };
+                unlimited = integral + rest;
+            } else if increment < F::ZERO && unlimited < -limit {
+                let room = -limit - rest;
+                integral = if room < *state_integral {
+                    room
+                } else {
+                    *state_integral
+                };
+                unlimited = integral + rest;
+            }
+        }
+        let (output, saturated) = if !unlimited.is_finite() {
+            (unlimited, false)
+        } else if unlimited > limit {
+            (limit, true)
+        } else if unlimited < -limit {
+            (-limit, true)
+        } else {
+            (unlimited, false)
+        };
+        *state_integral = if let AntiWindup::BackCalculation { gain } = pi.anti_windup {
+            integral + gain * (output - unlimited)
+        } else {
+            integral
+        };
+        (integral, unlimited, output, saturated)
+    }
+
+    /// The former `Cascade::update`: returns (output, integral, unlimited, saturated, wm, wR).
+    pub fn step<F: Real>(
+        cas: &Cascade<F>,
+        s: &mut State<F>,
+        reference: F,
+        position: F,
+        mam: F,
+    ) -> (F, F, F, bool, F, F) {
+        if !s.primed {
+            s.previous = position;
+            s.primed = true;
+        }
+        let wm = cas.differentiator.tb_over_t * (position - s.previous);
+        s.previous = position;
+        let wr = match cas.mode {
+            Mode::Position(p) => p.ka * (reference - position),
+            Mode::Speed => reference,
+        };
+        let mae = cas.estimator.map(|e| {
+            e.update(
+                &mut s.estimator,
+                AccelerationEstimatorInput {
+                    position,
+                    speed: wm,
+                    torque_ref_prev: s.torque_ref_prev,
+                    measured_accel_torque: mam,
+                },
+            )
+        });
+        let m2e = cas.dob.map(|d| s.dob_y - d.gain * wm);
+        let (integral, unlimited, output, saturated) = modified_pi(
+            &cas.speed_controller,
+            &mut s.integral,
+            wr,
+            wm,
+            mae.unwrap_or(F::ZERO),
+            m2e.unwrap_or(F::ZERO),
+        );
+        if let Some(d) = cas.dob {
+            s.dob_y = d.pole * s.dob_y + (F::ONE - d.pole) * (output + d.gain * wm);
+        }
+        s.torque_ref_prev = output;
+        (output, integral, unlimited, saturated, wm, wr)
+    }
+}
+
+/// Every structure of the paper, both modes, with and without a limit that cuts, every
+/// anti-windup, in closed loop with noise and load steps (starting at rest, where signed zeros
+/// occur): the output, the breakdown and the states equal the former step's bit for bit.
+fn bit_identical_to_before<F: Real>() {
+    let bits = |x: F| x.to_f64().to_bits();
+    let mut rng = Rng(5);
+    for position in [false, true] {
+        for limit in [None, Some(0.3)] {
+            for (name, base) in structures::<F>(DRIVE, position, limit) {
+                for aw in [
+                    AntiWindup::None,
+                    AntiWindup::Clamp,
+                    AntiWindup::BackCalculation { gain: c(0.5) },
+                ] {
+                    let cas = Cascade::try_new(CascadeParams {
+                        speed_controller: SpeedController {
+                            anti_windup: aw,
+                            ..base.speed_controller
+                        },
+                        ..base.params()
+                    })
+                    .unwrap();
+                    assert_eq!(cas.speed_controller.form, SpeedControllerForm::Ip);
+                    assert!(cas.differentiator.fir.is_none() && cas.output_gain() == F::ONE);
+                    let mut s = CascadeState::default();
+                    let mut r = before::State::default();
+                    let mut plant = RigidPlant::default();
+                    for k in 0..1500 {
+                        let reference = match k {
+                            0..10 => 0.0,
+                            10..700 => 0.02,
+                            _ => -0.01,
+                        };
+                        let load = if k > 400 { 0.05 } else { 0.0 };
+                        let noise = if k > 20 { 1e-6 * rng.next() } else { 0.0 };
+                        let inp = CascadeInput {
+                            reference: c::<F>(reference),
+                            position: c(plant.a + noise),
+                            measured_accel_torque: c(0.25 * rng.next()),
+                            injected: F::ZERO,
+                        };
+                        let o = cas.update(&mut s, inp);
+                        let (u, i, unl, sat, wm, wr) = before::step(
+                            &cas,
+                            &mut r,
+                            inp.reference,
+                            inp.position,
+                            inp.measured_accel_torque,
+                        );
+                        let at = || format!("{name} position {position} {limit:?} {aw:?} k {k}");
+                        assert_eq!(bits(o.output), bits(u), "{}", at());
+                        assert_eq!(bits(o.controller_output), bits(u), "{}", at());
+                        assert_eq!(bits(o.applied), bits(u), "{}", at());
+                        assert_eq!(bits(o.speed_controller.integral), bits(i), "{}", at());
+                        assert_eq!(bits(o.speed_controller.unlimited), bits(unl), "{}", at());
+                        assert_eq!(o.speed_controller.saturated, sat, "{}", at());
+                        assert_eq!(
+                            (bits(o.speed_meas), bits(o.speed_ref)),
+                            (bits(wm), bits(wr)),
+                            "{}",
+                            at()
+                        );
+                        assert_eq!(
+                            (
+                                bits(s.speed_controller.integral),
+                                bits(s.dob.y),
+                                bits(s.torque_ref_prev),
+                                bits(s.differentiator.previous)
+                            ),
+                            (
+                                bits(r.integral),
+                                bits(r.dob_y),
+                                bits(r.torque_ref_prev),
+                                bits(r.previous)
+                            ),
+                            "{}",
+                            at()
+                        );
+                        assert_eq!(s.estimator, r.estimator, "{}", at());
+                        plant.step(DRIVE, o.output.to_f64(), load);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn bit_identical_to_before_f64() {
+    bit_identical_to_before::<f64>();
+}
+
+#[test]
+fn bit_identical_to_before_f32() {
+    bit_identical_to_before::<f32>();
 }

@@ -115,6 +115,7 @@ impl Prober<'_> {
                 position: am,
                 // Ideal estimator: the measured acceleration torque m1 - m2 (friction off).
                 measured_accel_torque: m1 - u[INPUT_LOAD],
+                injected: 0.0,
             },
         );
         let m1r = out.output;
@@ -150,7 +151,7 @@ impl ClosedLoop {
     pub fn new(drive: &Drive, mode: LoopMode, cascade: &Cascade<f64>) -> Result<Self, DesignError> {
         drive.validate()?;
         let mut cascade = *cascade;
-        cascade.pi.torque_limit = None;
+        cascade.speed_controller.output_limit = None;
         match (&cascade.mode, mode) {
             (stiction_control::Mode::Speed, LoopMode::Speed)
             | (stiction_control::Mode::Position(_), LoopMode::Position) => {}

@@ -1,8 +1,11 @@
 //! From a drive and a structure to validated `stiction-control` coefficients.
 
 use stiction_control::{
-    AccelerationEstimator, AntiWindup, Biquad, Cascade, DisturbanceObserver, Mode, ModifiedPi,
-    Observer, PositionP, Real, SpeedDifferentiator,
+    AccelerationEstimator, AntiWindup, Biquad, BiquadParams, Cascade, CascadeParams,
+    DifferenceEstimator, DifferenceEstimatorParams, DisturbanceObserver, DisturbanceObserverParams,
+    FilteredDifferenceEstimator, FilteredDifferenceEstimatorParams, Mode, Observer, ObserverParams,
+    PositionP, PositionPParams, Real, SpeedController, SpeedControllerForm, SpeedControllerParams,
+    SpeedDifferentiator, SpeedDifferentiatorParams,
 };
 
 use crate::analysis::{self, LoopCheck};
@@ -232,65 +235,84 @@ impl Coefficients {
         let f = F::from_f64;
         let mode = match self.ka {
             None => Mode::Speed,
-            Some(ka) => Mode::Position(PositionP::try_new(f(ka))?),
+            Some(ka) => Mode::Position(PositionP::try_new(PositionPParams { ka: f(ka) })?),
         };
-        let estimator = self.estimator.map(|e| match e {
-            EstimatorCoefficients::Ideal => AccelerationEstimator::Ideal,
-            EstimatorCoefficients::Difference { tm_over_t } => AccelerationEstimator::Difference {
-                tm_over_t: f(tm_over_t),
-            },
-            EstimatorCoefficients::FilteredDifference { pole, gain } => {
-                AccelerationEstimator::FilteredDifference {
-                    pole: f(pole),
-                    gain: f(gain),
-                }
-            }
-            EstimatorCoefficients::DoubleDerivative { b, a } => {
-                AccelerationEstimator::DoubleDerivative(Biquad {
-                    b: b.map(f),
-                    a: a.map(f),
-                })
-            }
-            EstimatorCoefficients::Observer(o) => {
-                let phi: [[F; 4]; 4] =
-                    core::array::from_fn(|i| core::array::from_fn(|j| f(o.phi[(i, j)])));
-                let gamma: [F; 4] = core::array::from_fn(|i| f(o.gamma[i]));
-                let c: [F; 4] = core::array::from_fn(|i| f(o.c[i]));
-                let l: [F; 4] = core::array::from_fn(|i| f(o.l[i]));
-                let out: [F; 4] = core::array::from_fn(|i| f(o.out[i]));
-                AccelerationEstimator::Observer(Observer {
-                    n: 4,
-                    phi,
-                    gamma,
-                    c,
-                    l,
-                    out,
-                    out_u: f(o.out_u),
-                })
-            }
-        });
         let dob = match self.dob {
-            Some((pole, gain)) => Some(DisturbanceObserver::try_new(f(pole), f(gain))?),
+            Some((pole, gain)) => Some(DisturbanceObserver::try_new(DisturbanceObserverParams {
+                pole: f(pole),
+                gain: f(gain),
+            })?),
             None => None,
         };
-        let pi = ModifiedPi::try_new(
-            f(self.t_over_ti),
-            f(self.kw),
-            f(self.km),
-            self.torque_limit.map(f),
-            if self.torque_limit.is_some() {
+        let speed_controller = SpeedController::try_new(SpeedControllerParams {
+            form: SpeedControllerForm::Ip,
+            t_over_ti: f(self.t_over_ti),
+            kw: f(self.kw),
+            km: f(self.km),
+            output_limit: self.torque_limit.map(f),
+            anti_windup: if self.torque_limit.is_some() {
                 AntiWindup::Clamp
             } else {
                 AntiWindup::None
             },
-        )?;
-        Ok(Cascade::try_new(
+        })?;
+        let differentiator = SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+            tb_over_t: f(self.tb_over_t),
+            fir: None,
+        })?;
+        // The estimator last: the order in which the parts report an error is unchanged.
+        let estimator = match self.estimator {
+            None => None,
+            Some(e) => Some(match e {
+                EstimatorCoefficients::Ideal => AccelerationEstimator::Ideal,
+                EstimatorCoefficients::Difference { tm_over_t } => {
+                    AccelerationEstimator::Difference(DifferenceEstimator::try_new(
+                        DifferenceEstimatorParams {
+                            tm_over_t: f(tm_over_t),
+                        },
+                    )?)
+                }
+                EstimatorCoefficients::FilteredDifference { pole, gain } => {
+                    AccelerationEstimator::FilteredDifference(FilteredDifferenceEstimator::try_new(
+                        FilteredDifferenceEstimatorParams {
+                            pole: f(pole),
+                            gain: f(gain),
+                        },
+                    )?)
+                }
+                EstimatorCoefficients::DoubleDerivative { b, a } => {
+                    AccelerationEstimator::DoubleDerivative(Biquad::try_new(BiquadParams {
+                        b: b.map(f),
+                        a: a.map(f),
+                    })?)
+                }
+                EstimatorCoefficients::Observer(o) => {
+                    let phi: [[F; 4]; 4] =
+                        core::array::from_fn(|i| core::array::from_fn(|j| f(o.phi[(i, j)])));
+                    let gamma: [F; 4] = core::array::from_fn(|i| f(o.gamma[i]));
+                    let c: [F; 4] = core::array::from_fn(|i| f(o.c[i]));
+                    let l: [F; 4] = core::array::from_fn(|i| f(o.l[i]));
+                    let out: [F; 4] = core::array::from_fn(|i| f(o.out[i]));
+                    AccelerationEstimator::Observer(Observer::try_new(ObserverParams {
+                        n: 4,
+                        phi,
+                        gamma,
+                        c,
+                        l,
+                        out,
+                        out_u: f(o.out_u),
+                    })?)
+                }
+            }),
+        };
+        Ok(Cascade::try_new(CascadeParams {
             mode,
-            SpeedDifferentiator::try_new(f(self.tb_over_t))?,
-            pi,
+            differentiator,
+            speed_controller,
             estimator,
             dob,
-        )?)
+            output_gain: F::ONE,
+        })?)
     }
 }
 

@@ -2,7 +2,8 @@
 
 use nalgebra::{DMatrix, Matrix4};
 use stiction_control::{
-    CascadeInput, CascadeState, DifferentiatorState, EstimatorInput, EstimatorState,
+    AccelerationEstimatorInput, AccelerationEstimatorState, CascadeInput, CascadeState,
+    SpeedDifferentiatorState,
 };
 use stiction_design::analysis::{INPUT_LOAD, INPUT_NOISE, INPUT_REFERENCE, OUTPUT_TORQUE_REF};
 use stiction_design::discretize;
@@ -33,8 +34,8 @@ fn estimators_exact_for_constant_acceleration() {
         let d = design(&r).unwrap();
         let est = d.cascade.estimator.unwrap();
         let diff = d.cascade.differentiator;
-        let mut ds = DifferentiatorState::default();
-        let mut es = EstimatorState::default();
+        let mut ds = SpeedDifferentiatorState::default();
+        let mut es = AccelerationEstimatorState::default();
         let u = 0.5; // constant torque reference seen by the observer (anything constant works)
         let mut last = f64::NAN;
         for k in 0..3000 {
@@ -43,7 +44,7 @@ fn estimators_exact_for_constant_acceleration() {
             let wm = diff.update(&mut ds, am);
             last = est.update(
                 &mut es,
-                EstimatorInput {
+                AccelerationEstimatorInput {
                     position: am,
                     speed: wm,
                     torque_ref_prev: u,
@@ -136,6 +137,7 @@ fn run(
                 reference: reference(k),
                 position: x[2] + noise(k),
                 measured_accel_torque: x[0] - m2,
+                injected: 0.0,
             },
         );
         // xhat[3] is the observer's disturbance state d_hat (model x = (a, w, m1, d)).
@@ -145,7 +147,7 @@ fn run(
             o.disturbance_estimate.unwrap_or(0.0),
             x[2],
             x[1],
-            st.estimator.xhat[3],
+            st.estimator.observer.xhat[3],
         ]);
         x = p.phi * x + p.gamma_torque * o.output + p.gamma_load * m2;
     }
@@ -264,6 +266,7 @@ fn f32_cascade_is_built_and_close() {
                 reference: 0.01,
                 position: pos,
                 measured_accel_torque: 0.0,
+                injected: 0.0,
             },
         );
         let o32 = c32.update(
@@ -272,6 +275,7 @@ fn f32_cascade_is_built_and_close() {
                 reference: 0.01,
                 position: pos as f32,
                 measured_accel_torque: 0.0,
+                injected: 0.0,
             },
         );
         // f32 has 6e-8 relative precision; the observer and the PI amplify it modestly.
@@ -311,6 +315,7 @@ fn state_vector_maps_a_running_simulation() {
                         reference: rf,
                         position: x[2],
                         measured_accel_torque: x[0] - m2,
+                        injected: 0.0,
                     },
                 );
                 x = p.phi * x + p.gamma_torque * o.output + p.gamma_load * m2;

@@ -8,7 +8,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use stiction_control::{AntiWindup, Cascade, Mode, ModifiedPi, PositionP, SpeedDifferentiator};
+use stiction_control::{
+    AntiWindup, Cascade, CascadeParams, Mode, PositionP, PositionPParams, SpeedController,
+    SpeedControllerForm, SpeedControllerParams, SpeedDifferentiator, SpeedDifferentiatorParams,
+};
 use stiction_sim::{
     CascadeController, Engine, EngineConfig, FrictionModel, LuGre, Plant, Signal, Stribeck,
 };
@@ -22,13 +25,26 @@ fn controller(plant: &Plant, t: f64) -> CascadeController {
     let ti = d3 * d2 * d2 * te * te / plant.tm;
     let kw = d2 * te / ti;
     let ka = plant.tb / te;
-    let cascade = Cascade::try_new(
-        Mode::Position(PositionP::try_new(ka).unwrap()),
-        SpeedDifferentiator::try_new(plant.tb / t).unwrap(),
-        ModifiedPi::try_new(t / ti, kw, 0.0, None, AntiWindup::None).unwrap(),
-        None,
-        None,
-    )
+    let cascade = Cascade::try_new(CascadeParams {
+        mode: Mode::Position(PositionP::try_new(PositionPParams { ka }).unwrap()),
+        differentiator: SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+            tb_over_t: plant.tb / t,
+            fir: None,
+        })
+        .unwrap(),
+        speed_controller: SpeedController::try_new(SpeedControllerParams {
+            form: SpeedControllerForm::Ip,
+            t_over_ti: t / ti,
+            kw,
+            km: 0.0,
+            output_limit: None,
+            anti_windup: AntiWindup::None,
+        })
+        .unwrap(),
+        estimator: None,
+        dob: None,
+        output_gain: 1.0,
+    })
     .unwrap();
     CascadeController::try_new(cascade).unwrap()
 }

@@ -38,8 +38,8 @@ const NAMES_C: [&str; 10] = {
 /// `Ideal` estimator). The cascade differentiates the position itself (eq. 1, same convention
 /// `am[-1] = am[0]` as the engine's `Measurement::speed`).
 ///
-/// Channels (the [`stiction_control::PiOutput`] breakdown, then the estimates that exist):
-/// `speed_ref`, `speed_meas`, `integral`, `proportional`, `acceleration`, `disturbance`,
+/// Channels (the [`stiction_control::SpeedControllerOutput`] breakdown, then the estimates that
+/// exist): `speed_ref`, `speed_meas`, `integral`, `proportional`, `acceleration`, `disturbance`,
 /// `unlimited`, `output`, `saturated` (1 or 0), then `accel_estimate` if the cascade has an
 /// estimator and `disturbance_estimate` if it has a disturbance observer.
 #[derive(Clone, Debug)]
@@ -87,6 +87,7 @@ impl Controller for CascadeController {
                 reference: m.reference,
                 position: m.position,
                 measured_accel_torque: m.accel_torque,
+                injected: 0.0,
             },
         );
         self.last.output
@@ -106,13 +107,17 @@ impl Controller for CascadeController {
         let base = [
             o.speed_ref,
             o.speed_meas,
-            o.pi.integral,
-            o.pi.proportional,
-            o.pi.acceleration,
-            o.pi.disturbance,
-            o.pi.unlimited,
-            o.pi.output,
-            if o.pi.saturated { 1.0 } else { 0.0 },
+            o.speed_controller.integral,
+            o.speed_controller.proportional,
+            o.speed_controller.acceleration,
+            o.speed_controller.disturbance,
+            o.speed_controller.unlimited,
+            o.speed_controller.output,
+            if o.speed_controller.saturated {
+                1.0
+            } else {
+                0.0
+            },
         ];
         out[..BASE].copy_from_slice(&base);
         let mut j = BASE;

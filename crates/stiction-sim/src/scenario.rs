@@ -666,6 +666,7 @@ mod tests {
                     reference: tr.reference[k],
                     position: tr.position_measured[k],
                     measured_accel_torque: 0.0,
+                    injected: 0.0,
                 },
             );
             assert_eq!(o.output, tr.torque_ref[k], "k = {k}");

@@ -179,7 +179,7 @@ pub fn observer3(d: Drive, r: f64) -> Observer<f64> {
     let (phi, gamma) = zoh(&a, &b, 3, d.t);
     let c = [1.0, 0.0, 0.0, 0.0];
     let l = current_gain(&phi, &c, 3, r);
-    Observer {
+    Observer::try_new(ObserverParams {
         n: 3,
         phi,
         gamma,
@@ -187,7 +187,8 @@ pub fn observer3(d: Drive, r: f64) -> Observer<f64> {
         l,
         out: [0.0, 0.0, -1.0, 0.0],
         out_u: 1.0,
-    }
+    })
+    .unwrap()
 }
 
 /// Observer (13) with the current loop: `x = (a, w, m1, d)`, `Tei dm1/dt = u - m1`; `mae = m1 - d`.
@@ -201,7 +202,7 @@ pub fn observer4(d: Drive, r: f64) -> Observer<f64> {
     let (phi, gamma) = zoh(&a, &b, 4, d.t);
     let c = [1.0, 0.0, 0.0, 0.0];
     let l = current_gain(&phi, &c, 4, r);
-    Observer {
+    Observer::try_new(ObserverParams {
         n: 4,
         phi,
         gamma,
@@ -209,7 +210,8 @@ pub fn observer4(d: Drive, r: f64) -> Observer<f64> {
         l,
         out: [0.0, 0.0, 1.0, -1.0],
         out_u: 0.0,
-    }
+    })
+    .unwrap()
 }
 
 /// The `(I - l c) phi` error matrix of an observer (for checking the construction itself).
@@ -226,7 +228,7 @@ pub fn error_matrix(o: &Observer<f64>) -> [[f64; 4]; 4] {
 }
 
 pub fn observer_to<F: Real>(o: &Observer<f64>) -> Observer<F> {
-    Observer {
+    Observer::try_new(ObserverParams {
         n: o.n,
         phi: o.phi.map(|r| r.map(c)),
         gamma: o.gamma.map(c),
@@ -234,16 +236,20 @@ pub fn observer_to<F: Real>(o: &Observer<f64>) -> Observer<F> {
         l: o.l.map(c),
         out: o.out.map(c),
         out_u: c(o.out_u),
-    }
+    })
+    .unwrap()
 }
 
 /// (9) with the exact-ramp gain: `pole = exp(-T/TF1)`, `gain = (TM/T)(1 - pole)`.
 pub fn filtered<F: Real>(d: Drive, tf1: f64) -> AccelerationEstimator<F> {
     let pole = (-d.t / tf1).exp();
-    AccelerationEstimator::FilteredDifference {
-        pole: c(pole),
-        gain: c(d.tm / d.t * (1.0 - pole)),
-    }
+    AccelerationEstimator::FilteredDifference(
+        FilteredDifferenceEstimator::try_new(FilteredDifferenceEstimatorParams {
+            pole: c(pole),
+            gain: c(d.tm / d.t * (1.0 - pole)),
+        })
+        .unwrap(),
+    )
 }
 
 /// (10): numerator `g (1 - z^-1)^2`, denominator the poles `exp(s T)` of `1 + TF2 s + TF2^2 s^2 / 2`
@@ -255,16 +261,22 @@ pub fn double_derivative<F: Real>(d: Drive, tf2: f64) -> AccelerationEstimator<F
     let a1 = -2.0 * r * th.cos();
     let a2 = r * r;
     let g = d.tm * d.tb * (1.0 + a1 + a2) / (d.t * d.t);
-    AccelerationEstimator::DoubleDerivative(Biquad {
-        b: [c(g), c(-2.0 * g), c(g)],
-        a: [c(a1), c(a2)],
-    })
+    AccelerationEstimator::DoubleDerivative(
+        Biquad::try_new(BiquadParams {
+            b: [c(g), c(-2.0 * g), c(g)],
+            a: [c(a1), c(a2)],
+        })
+        .unwrap(),
+    )
 }
 
 pub fn difference<F: Real>(d: Drive) -> AccelerationEstimator<F> {
-    AccelerationEstimator::Difference {
-        tm_over_t: c(d.tm / d.t),
-    }
+    AccelerationEstimator::Difference(
+        DifferenceEstimator::try_new(DifferenceEstimatorParams {
+            tm_over_t: c(d.tm / d.t),
+        })
+        .unwrap(),
+    )
 }
 
 /// Damping optimum, Table I (D3 = D4 = 0.5, D2 = 0.38 in position mode, 0.5 in speed mode).
@@ -302,30 +314,124 @@ pub fn cascade<F: Real>(
         ka = 1.0;
     }
     let mode = if position {
-        Mode::Position(PositionP::try_new(c(ka)).unwrap())
+        Mode::Position(PositionP::try_new(PositionPParams { ka: c(ka) }).unwrap())
     } else {
         Mode::Speed
     };
-    Cascade::try_new(
+    Cascade::try_new(CascadeParams {
         mode,
-        SpeedDifferentiator::try_new(c(d.tb / d.t)).unwrap(),
-        ModifiedPi::try_new(
-            c(d.t / ti),
-            c(kw),
-            c(km),
-            torque_limit.map(c),
-            AntiWindup::Clamp,
-        )
+        differentiator: SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+            tb_over_t: c(d.tb / d.t),
+            fir: None,
+        })
+        .unwrap(),
+        speed_controller: SpeedController::try_new(SpeedControllerParams {
+            form: SpeedControllerForm::Ip,
+            t_over_ti: c(d.t / ti),
+            kw: c(kw),
+            km: c(km),
+            output_limit: torque_limit.map(c),
+            anti_windup: AntiWindup::Clamp,
+        })
         .unwrap(),
         estimator,
         dob,
-    )
+        output_gain: F::ONE,
+    })
     .unwrap()
 }
 
 /// DOB (12) with filter time constant `tf`: `q = exp(-T/TF)`, `g = TM/TF`.
 pub fn dob<F: Real>(d: Drive, tf: f64) -> DisturbanceObserver<F> {
-    DisturbanceObserver::try_new(c((-d.t / tf).exp()), c(d.tm / tf)).unwrap()
+    DisturbanceObserver::try_new(DisturbanceObserverParams {
+        pole: c((-d.t / tf).exp()),
+        gain: c(d.tm / tf),
+    })
+    .unwrap()
+}
+
+/// The cascade with another speed-controller form (`t_over_ti = 0` for `P`).
+pub fn with_form<F: Real>(cas: Cascade<F>, form: SpeedControllerForm) -> Cascade<F> {
+    let sc = cas.speed_controller;
+    let t_over_ti = if form.has_integral() {
+        sc.t_over_ti
+    } else {
+        F::ZERO
+    };
+    Cascade::try_new(CascadeParams {
+        speed_controller: SpeedController::try_new(SpeedControllerParams {
+            form,
+            t_over_ti,
+            ..sc.params()
+        })
+        .unwrap(),
+        ..cas.params()
+    })
+    .unwrap()
+}
+
+/// The cascade with a FIR filter on the position before differencing.
+pub fn with_fir<F: Real>(cas: Cascade<F>, taps: &[f64]) -> Cascade<F> {
+    let coefficients: Vec<F> = taps.iter().map(|&x| c(x)).collect();
+    let fir = PositionFir::try_new(PositionFirParams {
+        coefficients: &coefficients,
+    })
+    .unwrap();
+    Cascade::try_new(CascadeParams {
+        differentiator: SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+            fir: Some(fir),
+            ..cas.differentiator.params()
+        })
+        .unwrap(),
+        ..cas.params()
+    })
+    .unwrap()
+}
+
+/// The cascade in controller units with `output_gain = g`: every controller gain and the limit
+/// divided by `g`, so that the torque loop is the same (bit for bit when `g` is a power of 2).
+pub fn with_gain<F: Real>(cas: Cascade<F>, g: f64) -> Cascade<F> {
+    let sc = cas.speed_controller;
+    let inv = c::<F>(1.0 / g);
+    Cascade::try_new(CascadeParams {
+        speed_controller: SpeedController::try_new(SpeedControllerParams {
+            t_over_ti: sc.t_over_ti * inv,
+            kw: sc.kw * inv,
+            output_limit: sc.output_limit.map(|l| l * inv),
+            ..sc.params()
+        })
+        .unwrap(),
+        output_gain: c(g),
+        ..cas.params()
+    })
+    .unwrap()
+}
+
+/// The drive's own controller variants of the benchmark and the linearity tests: the PI and P
+/// forms, FIR speed filters, an output gain. All are stable closed loops on the default drive (a
+/// FIR adds lag to the speed loop: B + C with the uniform 4-tap average [0.25; 4] is unstable, the
+/// front-weighted [0.4, 0.3, 0.2, 0.1] is not).
+pub fn variants<F: Real>(
+    d: Drive,
+    position: bool,
+    limit: Option<f64>,
+) -> Vec<(&'static str, Cascade<F>)> {
+    let all = structures::<F>(d, position, limit);
+    let a = all[0].1;
+    let bc = all[8].1;
+    vec![
+        ("A-pi", with_form(a, SpeedControllerForm::Pi)),
+        ("A-p", with_form(a, SpeedControllerForm::P)),
+        ("A-fir2", with_fir(a, &[0.5, 0.5])),
+        ("A-gain2", with_gain(a, 2.0)),
+        (
+            "B-observer4+C-pi-fir4",
+            with_fir(
+                with_form(bc, SpeedControllerForm::Pi),
+                &[0.4, 0.3, 0.2, 0.1],
+            ),
+        ),
+    ]
 }
 
 /// Every structure of the benchmark and the linearity tests, with a name.

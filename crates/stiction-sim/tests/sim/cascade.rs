@@ -4,20 +4,35 @@
 
 use crate::common::*;
 use stiction_control::{
-    AntiWindup, Cascade, DisturbanceObserver, Mode, ModifiedPi, PositionP, SpeedDifferentiator,
+    AntiWindup, Cascade, CascadeParams, DisturbanceObserver, DisturbanceObserverParams, Mode,
+    PositionP, PositionPParams, SpeedController, SpeedControllerForm, SpeedControllerParams,
+    SpeedDifferentiator, SpeedDifferentiatorParams,
 };
 use stiction_sim::{
     CascadeController, Controller, Engine, EngineConfig, FrictionModel, Karnopp, Plant, Signal,
 };
 
 fn structure_a(g: &Gains, tb_over_t: f64) -> Cascade<f64> {
-    Cascade::try_new(
-        Mode::Position(PositionP::try_new(g.ka).unwrap()),
-        SpeedDifferentiator::try_new(tb_over_t).unwrap(),
-        ModifiedPi::try_new(g.t_over_ti, g.kw, 0.0, None, AntiWindup::None).unwrap(),
-        None,
-        None,
-    )
+    Cascade::try_new(CascadeParams {
+        mode: Mode::Position(PositionP::try_new(PositionPParams { ka: g.ka }).unwrap()),
+        differentiator: SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
+            tb_over_t,
+            fir: None,
+        })
+        .unwrap(),
+        speed_controller: SpeedController::try_new(SpeedControllerParams {
+            form: SpeedControllerForm::Ip,
+            t_over_ti: g.t_over_ti,
+            kw: g.kw,
+            km: 0.0,
+            output_limit: None,
+            anti_windup: AntiWindup::None,
+        })
+        .unwrap(),
+        estimator: None,
+        dob: None,
+        output_gain: 1.0,
+    })
     .unwrap()
 }
 
@@ -85,7 +100,13 @@ fn cascade_adapter_matches_the_model_difference_equations() {
 fn cascade_channels_include_the_estimates_that_exist() {
     let g = table_one_position(0.1, 1.0, 0.5e-3, 1e-3);
     let mut c = structure_a(&g, 1000.0);
-    c.dob = Some(DisturbanceObserver::try_new((-1e-3f64 / 2e-3).exp(), 0.1 / 2e-3).unwrap());
+    c.dob = Some(
+        DisturbanceObserver::try_new(DisturbanceObserverParams {
+            pole: (-1e-3f64 / 2e-3).exp(),
+            gain: 0.1 / 2e-3,
+        })
+        .unwrap(),
+    );
     let cc = CascadeController::try_new(c).unwrap();
     assert_eq!(cc.channels().len(), 10);
     assert_eq!(cc.channels()[9], "disturbance_estimate");
