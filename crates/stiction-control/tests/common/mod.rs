@@ -5,7 +5,7 @@
 
 use stiction_control::*;
 
-/// The default drive of MODEL.md: TM = 0.1 s, TB = 1 s, Tei = 0.5 ms, T = 1 ms.
+/// The default drive of docs/MODEL.md: TM = 0.1 s, TB = 1 s, Tei = 0.5 ms, T = 1 ms.
 #[derive(Clone, Copy, Debug)]
 pub struct Drive {
     pub tm: f64,
