@@ -198,45 +198,36 @@ impl<F: Real> SpeedController<F> {
     }
 
     /// One step at sample `k`: updates the integral with the current error, then forms the output.
-    #[inline]
+    #[inline(always)]
     pub fn update(
         &self,
         state: &mut SpeedControllerState<F>,
         input: SpeedControllerInput<F>,
     ) -> SpeedControllerOutput<F> {
-        match self.form {
-            SpeedControllerForm::Ip => {
-                let increment = self.t_over_ti * (input.speed_ref - input.speed_meas);
-                let proportional = -(self.kw * input.speed_meas);
-                self.step::<true>(state, input, increment, proportional)
-            }
+        // The form only decides the integral increment and the proportional term; the rest is one
+        // code path. Inlined into the cascade's step, so the input and the breakdown stay in
+        // registers (as a call, the 8-byte loads of fields stored as 4-byte values defeat store
+        // forwarding: measured 2x slower steps on x86).
+        let (has_integral, increment, proportional) = match self.form {
+            SpeedControllerForm::Ip => (
+                true,
+                self.t_over_ti * (input.speed_ref - input.speed_meas),
+                -(self.kw * input.speed_meas),
+            ),
             SpeedControllerForm::Pi => {
                 let error = input.speed_ref - input.speed_meas;
-                let increment = self.t_over_ti * error;
-                let proportional = self.kw * error;
-                self.step::<true>(state, input, increment, proportional)
+                (true, self.t_over_ti * error, self.kw * error)
             }
-            SpeedControllerForm::P => {
-                let proportional = self.kw * (input.speed_ref - input.speed_meas);
-                self.step::<false>(state, input, F::ZERO, proportional)
-            }
-        }
-    }
-
-    /// The common part: sum, limit, anti-windup. `INTEGRAL = false` (the `P` form): no integral
-    /// term in the sum and the state is left untouched.
-    #[inline(always)]
-    fn step<const INTEGRAL: bool>(
-        &self,
-        state: &mut SpeedControllerState<F>,
-        input: SpeedControllerInput<F>,
-        increment: F,
-        proportional: F,
-    ) -> SpeedControllerOutput<F> {
+            SpeedControllerForm::P => (
+                false,
+                F::ZERO,
+                self.kw * (input.speed_ref - input.speed_meas),
+            ),
+        };
         let acceleration = -(self.km * input.accel_torque);
         let disturbance = input.disturbance;
         let rest = proportional + acceleration + disturbance;
-        let (mut integral, mut unlimited) = if INTEGRAL {
+        let (mut integral, mut unlimited) = if has_integral {
             let integral = state.integral + increment;
             (integral, integral + rest)
         } else {
@@ -254,7 +245,7 @@ impl<F: Real> SpeedController<F> {
         };
         if !limited {
             // No branch on values: the step is exactly linear.
-            if INTEGRAL {
+            if has_integral {
                 state.integral = integral;
             }
             return SpeedControllerOutput {
@@ -267,7 +258,7 @@ impl<F: Real> SpeedController<F> {
                 saturated: false,
             };
         }
-        if INTEGRAL && let AntiWindup::Clamp = self.anti_windup {
+        if has_integral && let AntiWindup::Clamp = self.anti_windup {
             // Advance the integral at most up to the limit, never back against the error. A
             // non-finite increment is never cut: it must reach the output.
             let zero = F::ZERO;
@@ -301,7 +292,7 @@ impl<F: Real> SpeedController<F> {
         } else {
             (unlimited, false)
         };
-        if INTEGRAL {
+        if has_integral {
             state.integral = if back_calculation {
                 integral + back_gain * (output - unlimited)
             } else {
