@@ -44,7 +44,9 @@ fn main() -> Result<(), DesignError> {
                 d.check.max_pole_magnitude,
                 d.check.dominant_damping,
                 d.check.least_damping,
-                a.continuous_step.overshoot_percent,
+                a.continuous_step
+                    .as_ref()
+                    .map_or(f64::NAN, |c| c.overshoot_percent),
                 a.step.overshoot_percent,
                 a.step
                     .settling_time_2pc

@@ -45,12 +45,7 @@ fn main() -> Result<(), DesignError> {
                 for ts in [base + tf, base] {
                     let t = table_one(mode, &opt, drive.tm, drive.tb, ts, free)?;
                     let mut q = r;
-                    q.gains = Some(ExplicitGains {
-                        ti: t.ti,
-                        kw: t.kw,
-                        km: t.km,
-                        ka: t.ka,
-                    });
+                    q.gains = Some(ExplicitGains::ip(t.ti, t.kw, t.km, t.ka));
                     let d = evaluate(&q)?;
                     out.push(format!(
                         "{:.4} / {:.3}",

@@ -139,8 +139,8 @@ pub struct Analysis {
     /// Unit reference step of the exact discrete loop (sampled).
     pub step: StepResponse,
     /// Unit step of the continuous equivalent `1/A(s)` of the design's polynomial (fine grid,
-    /// `Te/200`): what the damping optimum promises.
-    pub continuous_step: StepResponse,
+    /// `Te/200`): what the damping optimum promises. `None` without a polynomial (the p form).
+    pub continuous_step: Option<StepResponse>,
     /// Load-torque stiffness.
     pub stiffness: Stiffness,
     /// H2 gain from position noise (white, per sample) to the torque reference `m1R`.
@@ -233,8 +233,20 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
     let noise_gain = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)?;
     let te = design.tuning.te;
     let n_c = (opt.horizon_te * 200.0).ceil() as usize;
-    let continuous_step = continuous_step(&design.polynomial, te, te / 200.0, n_c.max(10))?;
-    let continuous_poles = roots(&design.polynomial)?;
+    // A controller without a damping-optimum equivalent (the p form) has no polynomial.
+    let (continuous_step, continuous_poles) = if design.polynomial.is_empty() {
+        (None, Vec::new())
+    } else {
+        (
+            Some(continuous_step(
+                &design.polynomial,
+                te,
+                te / 200.0,
+                n_c.max(10),
+            )?),
+            roots(&design.polynomial)?,
+        )
+    };
     Ok(Analysis {
         polynomial: design.polynomial.clone(),
         target: design.target.clone(),

@@ -15,7 +15,8 @@ use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
 use crate::error::DesignError;
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
 use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
-use crate::tuning::{coefficients, sum_of_small_time_constants};
+use crate::tuning::{ControllerForm, coefficients, sum_of_small_time_constants};
+use stiction_control::SpeedControllerForm;
 
 /// Damping demanded of a loop chosen by a default rule (stricter than the acceptance limit, so a
 /// default has a margin).
@@ -69,6 +70,16 @@ fn with_filter(s: Structure, v: Option<f64>) -> Filters {
     f
 }
 
+/// The controller a candidate is judged with: Table I's i-p form with the request's speed
+/// measurement and output gain, without the limit (the small-signal loop).
+fn search_form(req: &DesignRequest) -> ControllerForm {
+    ControllerForm {
+        form: SpeedControllerForm::Ip,
+        output_limit: None,
+        ..ControllerForm::of(req)
+    }
+}
+
 /// Evaluates one candidate: `Some((tuning, check))` if Table I accepts it (`Km >= 0`) and the
 /// loop is admissible at `damping`.
 fn admissible(
@@ -84,7 +95,13 @@ fn admissible(
         Err(DesignError::NegativeKm { .. }) => return Ok(None),
         Err(e) => return Err(e),
     };
-    let c = coefficients(&req.drive, req.structure, &tuning, filters, None)?;
+    let c = coefficients(
+        &req.drive,
+        req.structure,
+        &tuning,
+        filters,
+        &search_form(req),
+    )?;
     let cascade = c.cascade::<f64>()?;
     let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
     let check = LoopCheck::of(&lp, damping)?;
@@ -98,7 +115,7 @@ fn noise_gain(
     tuning: &Tuning,
     filters: &Filters,
 ) -> Result<f64, DesignError> {
-    let c = coefficients(&req.drive, structure, tuning, filters, None)?;
+    let c = coefficients(&req.drive, structure, tuning, filters, &search_form(req))?;
     let cascade = c.cascade::<f64>()?;
     let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
     lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)

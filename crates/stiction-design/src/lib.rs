@@ -26,7 +26,8 @@ pub use plant::{Drive, ZohPlant};
 pub use request::{
     DEFAULT_MIN_DAMPING, DesignRequest, EstimatorKind, ExplicitGains, Filters, Structure,
 };
-pub use tuning::{Coefficients, Design, EstimatorCoefficients};
+pub use stiction_control::{PositionFir, SpeedControllerForm};
+pub use tuning::{Coefficients, ControllerForm, Design, EstimatorCoefficients};
 
 /// The modules stand in one order (ARCHITECTURE.md): a module names only modules before it, so
 /// the design of one structure, the analysis of a design and the search for defaults each stand on

@@ -1,6 +1,8 @@
 //! What to design: the structure, the loop mode, the drive and the options, and the validation
 //! of a request. Stands on its own (no design, no analysis).
 
+use stiction_control::{PositionFir, SpeedControllerForm};
+
 use crate::error::{DesignError, finite, positive};
 use crate::optimum::{DampingOptimum, LoopMode};
 use crate::plant::Drive;
@@ -83,18 +85,41 @@ impl Structure {
     }
 }
 
-/// Controller gains given by the user: bypass Table I. The exact loop is still analysed and the
-/// result is flagged in [`Design::check`] (never rejected: the user asked for these gains).
+/// Controller gains given by the user (a drive's own controller): bypass Table I. The exact loop
+/// is still analysed and the result is flagged in [`Design::check`] (never rejected: the user
+/// asked for these gains).
+///
+/// Gains are in **controller units** (the unit of the controller's output `u`; per-unit torque
+/// unless [`DesignRequest::output_gain`] says otherwise), speeds and positions per-unit.
+///
+/// [`Design::check`]: crate::Design::check
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExplicitGains {
-    /// Integral time `TI` (s, > 0).
-    pub ti: f64,
-    /// Speed feedback gain `Kw` (>= 0).
+    /// Form of the speed controller: `Ip` (the paper's modified PI), `Pi` or `P`.
+    pub form: SpeedControllerForm,
+    /// Integral time `TI` (s, > 0): the integral gain is `1/TI` controller units per per-unit speed
+    /// per s. Required for `Ip` and `Pi`, `None` for `P`.
+    pub ti: Option<f64>,
+    /// Speed gain `Kw` (>= 0): on `-wm` (`Ip`) or on the error `wR - wm` (`Pi`, `P`).
     pub kw: f64,
-    /// Acceleration feedback gain `Km` (>= 0; must be 0 without an estimator).
+    /// Acceleration feedback gain `Km` (>= 0, dimensionless; must be 0 without an estimator).
     pub km: f64,
-    /// Position gain `Ka` (> 0; required in position mode, ignored in speed mode).
+    /// Position gain `Ka` (> 0, per-unit speed per per-unit position; required in position mode,
+    /// ignored in speed mode).
     pub ka: Option<f64>,
+}
+
+impl ExplicitGains {
+    /// The paper's form (`Ip`) with the given gains.
+    pub fn ip(ti: f64, kw: f64, km: f64, ka: Option<f64>) -> Self {
+        Self {
+            form: SpeedControllerForm::Ip,
+            ti: Some(ti),
+            kw,
+            km,
+            ka,
+        }
+    }
 }
 
 /// What to design. `None` fields take the documented defaults.
@@ -122,9 +147,17 @@ pub struct DesignRequest {
     pub teo: Option<f64>,
     /// Explicit gains (bypass Table I; `te`/`km` must then be `None`).
     pub gains: Option<ExplicitGains>,
-    /// Symmetric torque limit (per-unit) and anti-windup put into the cascade; the linear analysis
-    /// ignores them (it is the small-signal loop).
-    pub torque_limit: Option<f64>,
+    /// Symmetric limit of the controller output `|u| <= output_limit` in controller units (the
+    /// drive's torque limit in per-unit when the controller computes per-unit torque), with
+    /// clamping anti-windup; the linear analysis ignores it (it is the small-signal loop).
+    pub output_limit: Option<f64>,
+    /// Torque per controller unit `g` (per-unit torque, > 0): the drive applies `m1R = g u`.
+    /// Default 1 (the controller computes per-unit torque). A Table I design keeps its loop: its
+    /// gains are divided by `g`.
+    pub output_gain: Option<f64>,
+    /// FIR filter on the measured position before differencing (the drive's speed measurement);
+    /// `None`: eq. (1). Its lag is not in the `TS` rule: the exact loop shows what it costs.
+    pub speed_filter: Option<PositionFir<f64>>,
     /// Smallest admissible damping of the exact discrete loop (see [`LoopCheck`]); default
     /// [`DEFAULT_MIN_DAMPING`].
     pub min_damping: Option<f64>,
@@ -149,7 +182,9 @@ impl DesignRequest {
             tf2: None,
             teo: None,
             gains: None,
-            torque_limit: None,
+            output_limit: None,
+            output_gain: None,
+            speed_filter: None,
             min_damping: None,
         }
     }
@@ -222,8 +257,14 @@ pub fn check_options(req: &DesignRequest) -> Result<(), DesignError> {
     if let Some(v) = req.km {
         finite("km", v)?;
     }
-    if let Some(v) = req.torque_limit {
-        positive("torque_limit", v)?;
+    if let Some(v) = req.output_limit {
+        positive("output_limit", v)?;
+    }
+    if let Some(v) = req.output_gain {
+        positive("output_gain", v)?;
+    }
+    if let Some(f) = &req.speed_filter {
+        f.validate()?;
     }
     if let Some(v) = req.min_damping {
         finite("min_damping", v)?;
@@ -243,7 +284,26 @@ pub fn check_options(req: &DesignRequest) -> Result<(), DesignError> {
                 constraint: "explicit gains exclude te and km",
             });
         }
-        positive("ti", g.ti)?;
+        match (g.form, g.ti) {
+            (SpeedControllerForm::P, None) => {}
+            (SpeedControllerForm::P, Some(ti)) => {
+                return Err(DesignError::OutOfRange {
+                    field: "ti",
+                    value: ti,
+                    constraint: "the p form has no integral (no ti)",
+                });
+            }
+            (_, Some(ti)) => {
+                positive("ti", ti)?;
+            }
+            (_, None) => {
+                return Err(DesignError::OutOfRange {
+                    field: "ti",
+                    value: f64::NAN,
+                    constraint: "the i-p and pi forms need ti > 0",
+                });
+            }
+        }
         finite("kw", g.kw)?;
         if g.kw < 0.0 {
             return Err(DesignError::OutOfRange {

@@ -5,9 +5,10 @@
 use stiction_control::{
     AccelerationEstimator, AntiWindup, Biquad, BiquadParams, Cascade, CascadeParams,
     DifferenceEstimator, DifferenceEstimatorParams, DisturbanceObserver, DisturbanceObserverParams,
-    FilteredDifferenceEstimator, FilteredDifferenceEstimatorParams, Mode, Observer, ObserverParams,
-    PositionP, PositionPParams, Real, SpeedController, SpeedControllerForm, SpeedControllerParams,
-    SpeedDifferentiator, SpeedDifferentiatorParams,
+    FilteredDifferenceEstimator, FilteredDifferenceEstimatorParams, MAX_FIR_TAPS, Mode, Observer,
+    ObserverParams, PositionFir, PositionFirParams, PositionP, PositionPParams, Real,
+    SpeedController, SpeedControllerForm, SpeedControllerParams, SpeedDifferentiator,
+    SpeedDifferentiatorParams,
 };
 
 use crate::closed_loop::{self, ClosedLoop, LoopCheck};
@@ -27,14 +28,20 @@ pub struct Coefficients {
     pub ka: Option<f64>,
     /// `TB/T` of the speed differentiator (1).
     pub tb_over_t: f64,
-    /// `T/TI`.
+    /// Form of the speed controller.
+    pub form: SpeedControllerForm,
+    /// `T/TI` in controller units (0 for the `P` form).
     pub t_over_ti: f64,
-    /// `Kw`.
+    /// `Kw` in controller units.
     pub kw: f64,
     /// `Km`.
     pub km: f64,
-    /// Torque limit.
-    pub torque_limit: Option<f64>,
+    /// Output limit in controller units.
+    pub output_limit: Option<f64>,
+    /// Torque per controller unit `g`.
+    pub output_gain: f64,
+    /// FIR filter on the position before differencing.
+    pub speed_filter: Option<PositionFir<f64>>,
     /// Estimator coefficients.
     pub estimator: Option<EstimatorCoefficients>,
     /// DOB `(pole, gain)`.
@@ -86,20 +93,33 @@ impl Coefficients {
             None => None,
         };
         let speed_controller = SpeedController::try_new(SpeedControllerParams {
-            form: SpeedControllerForm::Ip,
+            form: self.form,
             t_over_ti: f(self.t_over_ti),
             kw: f(self.kw),
             km: f(self.km),
-            output_limit: self.torque_limit.map(f),
-            anti_windup: if self.torque_limit.is_some() {
+            output_limit: self.output_limit.map(f),
+            anti_windup: if self.output_limit.is_some() {
                 AntiWindup::Clamp
             } else {
                 AntiWindup::None
             },
         })?;
+        let fir = match &self.speed_filter {
+            Some(fir) => {
+                let mut c = [F::ZERO; MAX_FIR_TAPS];
+                let taps = fir.coefficients();
+                for (d, &s) in c.iter_mut().zip(taps) {
+                    *d = f(s);
+                }
+                Some(PositionFir::try_new(PositionFirParams {
+                    coefficients: c.get(..taps.len()).unwrap_or(&[]),
+                })?)
+            }
+            None => None,
+        };
         let differentiator = SpeedDifferentiator::try_new(SpeedDifferentiatorParams {
             tb_over_t: f(self.tb_over_t),
-            fir: None,
+            fir,
         })?;
         // The estimator last: the order in which the parts report an error is unchanged.
         let estimator = match self.estimator {
@@ -152,7 +172,7 @@ impl Coefficients {
             speed_controller,
             estimator,
             dob,
-            output_gain: F::ONE,
+            output_gain: f(self.output_gain),
         })?)
     }
 }
@@ -224,13 +244,41 @@ pub fn sum_of_small_time_constants(drive: &Drive, structure: Structure, filters:
     }
 }
 
-/// Builds the coefficients for given tuning and filters (no check).
+/// The drive's own parts of a controller around a tuning: the speed-controller form, the output
+/// stage and the speed measurement (the paper's design: `Ip`, `g = 1`, eq. (1)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerForm {
+    /// Form of the speed controller.
+    pub form: SpeedControllerForm,
+    /// Output limit in controller units.
+    pub output_limit: Option<f64>,
+    /// Torque per controller unit `g`.
+    pub output_gain: f64,
+    /// FIR filter on the position before differencing.
+    pub speed_filter: Option<PositionFir<f64>>,
+}
+
+impl ControllerForm {
+    /// The form a request asks for.
+    pub fn of(req: &DesignRequest) -> Self {
+        Self {
+            form: req.gains.map_or(SpeedControllerForm::Ip, |g| g.form),
+            output_limit: req.output_limit,
+            output_gain: req.output_gain.unwrap_or(1.0),
+            speed_filter: req.speed_filter,
+        }
+    }
+}
+
+/// Builds the coefficients for given tuning and filters (no check). The tuning's gains are
+/// per-unit torque gains; the coefficients are in controller units (divided by `g`; the same
+/// numbers for `g = 1`).
 pub fn coefficients(
     drive: &Drive,
     structure: Structure,
     tuning: &Tuning,
     filters: &Filters,
-    torque_limit: Option<f64>,
+    form: &ControllerForm,
 ) -> Result<Coefficients, DesignError> {
     let t = drive.sample_time;
     let estimator = match structure {
@@ -269,13 +317,21 @@ pub fn coefficients(
         )?),
         _ => None,
     };
+    let g = form.output_gain;
+    let t_over_ti = match form.form {
+        SpeedControllerForm::P => 0.0,
+        _ => t / tuning.ti,
+    };
     Ok(Coefficients {
         ka: tuning.ka,
         tb_over_t: drive.tb / t,
-        t_over_ti: t / tuning.ti,
-        kw: tuning.kw,
+        form: form.form,
+        t_over_ti: t_over_ti / g,
+        kw: tuning.kw / g,
         km: tuning.km,
-        torque_limit,
+        output_limit: form.output_limit,
+        output_gain: g,
+        speed_filter: form.speed_filter,
         estimator,
         dob,
     })
@@ -296,14 +352,18 @@ pub fn tune(
         LoopMode::Speed => 3,
         LoopMode::Position => 4,
     };
+    let form = ControllerForm::of(req);
     let (tuning, forced) = match req.gains {
         Some(g) => {
             let te_rule = ts / optimum.ts_ratio(req.mode);
+            // The tuning holds per-unit torque gains: controller gains times g (the P form's
+            // integral time is infinite: no integral).
+            let out = form.output_gain;
             (
                 Tuning {
                     te: te_rule,
-                    ti: g.ti,
-                    kw: g.kw,
+                    ti: g.ti.map_or(f64::INFINITY, |ti| ti / out),
+                    kw: g.kw * out,
                     km: g.km,
                     ka: match req.mode {
                         LoopMode::Speed => None,
@@ -319,20 +379,21 @@ pub fn tune(
             false,
         ),
     };
-    let coefficients = coefficients(
-        &req.drive,
-        req.structure,
-        &tuning,
-        &filters,
-        req.torque_limit,
-    )?;
+    let coefficients = coefficients(&req.drive, req.structure, &tuning, &filters, &form)?;
     let cascade = coefficients.cascade::<f64>()?;
-    let polynomial = normalized(&characteristic_polynomial(
-        &tuning,
-        req.drive.tm,
-        req.drive.tb,
-    ));
-    let target = optimum.polynomial(tuning.te, order);
+    // Eqs. (5)-(6) hold for the i-p and pi forms alike (the proportional path moves zeros, not
+    // poles); the p form has no integral and no damping-optimum equivalent: empty polynomials.
+    let (polynomial, target) = match form.form {
+        SpeedControllerForm::P => (Vec::new(), Vec::new()),
+        _ => (
+            normalized(&characteristic_polynomial(
+                &tuning,
+                req.drive.tm,
+                req.drive.tb,
+            )),
+            optimum.polynomial(tuning.te, order),
+        ),
+    };
     let check = closed_loop::check(&req.drive, req.mode, &cascade, min_damping)?;
     Ok(Design {
         request: *req,

@@ -202,12 +202,7 @@ fn filtered_difference_with_one_millisecond_filter_is_rejected() {
         let opt = DampingOptimum::for_mode(mode);
         let t = table_one(mode, &opt, 0.1, 1.0, 1.5e-3, FreeParameter::Km(1.0)).unwrap();
         r.km = None;
-        r.gains = Some(ExplicitGains {
-            ti: t.ti,
-            kw: t.kw,
-            km: 1.0,
-            ka: t.ka,
-        });
+        r.gains = Some(ExplicitGains::ip(t.ti, t.kw, 1.0, t.ka));
         let d = design(&r).unwrap();
         assert!(d.forced && !d.accepted());
         assert!(
@@ -275,11 +270,8 @@ fn damping_optimum_reference_values() {
 fn structure_a_position_no_continuous_overshoot_and_discrete_overshoot_reported() {
     let d = design(&request(LoopMode::Position, Structure::Standard)).unwrap();
     let a = analyze(&d).unwrap();
-    assert!(
-        a.continuous_step.overshoot_percent < 1e-6,
-        "{}",
-        a.continuous_step.overshoot_percent
-    );
+    let c = a.continuous_step.unwrap();
+    assert!(c.overshoot_percent < 1e-6, "{}", c.overshoot_percent);
     // The exact sampled loop's overshoot is reported; the README states it is below 0.001 %.
     let o = a.step.overshoot_percent;
     assert!(o.is_finite() && (0.0..1e-3).contains(&o), "{o}");
@@ -524,12 +516,7 @@ fn bad_requests_name_the_field() {
         })
     ));
     let mut r = request(LoopMode::Position, Structure::Standard);
-    r.gains = Some(ExplicitGains {
-        ti: 1e-4,
-        kw: 30.0,
-        km: 0.0,
-        ka: None,
-    });
+    r.gains = Some(ExplicitGains::ip(1e-4, 30.0, 0.0, None));
     assert!(matches!(
         design(&r),
         Err(DesignError::OutOfRange { field: "ka", .. })

@@ -3,6 +3,7 @@
 use stiction_control::{Cascade, CascadeInput, CascadeOutput, CascadeState, Error};
 
 use crate::engine::{Controller, Measurement};
+use crate::signal::Signal;
 
 /// The breakdown channels, then both estimates: structure B+C reports all of them, A the first
 /// nine, B the first ten; C reports the nine and `disturbance_estimate` (`NAMES_C`).
@@ -35,7 +36,8 @@ const NAMES_C: [&str; 10] = {
 ///
 /// Input mapping at sample `k`: `reference` from the engine's reference signal, `position` = the
 /// measured position `am[k]`, `measured_accel_torque` = the engine's ideal `mam[k]` (read only by the
-/// `Ideal` estimator). The cascade differentiates the position itself (eq. 1, same convention
+/// `Ideal` estimator), `injected` = the test signal at `kT` if one was added
+/// ([`CascadeController::with_injected`]), else 0. The cascade differentiates the position itself (eq. 1, same convention
 /// `am[-1] = am[0]` as the engine's `Measurement::speed`).
 ///
 /// Channels (the [`stiction_control::SpeedControllerOutput`] breakdown, then the estimates that
@@ -47,6 +49,7 @@ pub struct CascadeController {
     cascade: Cascade<f64>,
     state: CascadeState<f64>,
     last: CascadeOutput<f64>,
+    injected: Option<Signal>,
 }
 
 impl CascadeController {
@@ -57,7 +60,17 @@ impl CascadeController {
             cascade,
             state: CascadeState::default(),
             last: CascadeOutput::default(),
+            injected: None,
         })
+    }
+
+    /// Adds a test signal at the controller output (controller units, after the limit:
+    /// `applied = u + injected(kT)`), as an identification experiment does. Errors name the
+    /// parameter `injected`.
+    pub fn with_injected(mut self, signal: Signal) -> Result<Self, crate::ParamError> {
+        signal.validate("injected")?;
+        self.injected = Some(signal);
+        Ok(self)
     }
     /// Back to the initial state, for another run.
     pub fn reset(&mut self) {
@@ -87,7 +100,10 @@ impl Controller for CascadeController {
                 reference: m.reference,
                 position: m.position,
                 measured_accel_torque: m.accel_torque,
-                injected: 0.0,
+                injected: match &self.injected {
+                    Some(s) => s.value(m.t),
+                    None => 0.0,
+                },
             },
         );
         self.last.output

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::{Value, json};
 use stiction_design::linalg::roots;
-use stiction_design::{Design, LoopMode, analyze};
+use stiction_design::{Design, LoopMode, SpeedControllerForm, analyze};
 
 use crate::run::{ScenarioResult, StructureResult};
 use crate::scenario::Scenario;
@@ -176,6 +176,9 @@ pub fn design_json(name: &str, d: &Design, units: &Units) -> Value {
             "tf2": opt(d.filters.tf2), "teo": opt(d.filters.teo),
         },
         "d2": d.optimum.d2, "d3": d.optimum.d3, "d4": d.optimum.d4,
+        "speed_controller": form_name(d.coefficients.form),
+        "speed_filter": d.coefficients.speed_filter.map(|f| f.coefficients().to_vec()),
+        "output_gain": d.coefficients.output_gain,
         "polynomial": d.polynomial,
         "target": d.target,
         "continuous_poles": cpoles,
@@ -197,6 +200,15 @@ pub fn design_json(name: &str, d: &Design, units: &Units) -> Value {
         o.insert("units".into(), k.names());
     }
     v
+}
+
+/// The scenario key's name of a speed-controller form (`i-p`, `pi`, `p`).
+pub fn form_name(f: SpeedControllerForm) -> &'static str {
+    match f {
+        SpeedControllerForm::Pi => "pi",
+        SpeedControllerForm::P => "p",
+        _ => "i-p",
+    }
 }
 
 /// Factors from the design's per-unit gains to the scenario's units, and the unit names.

@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 
 use schemars::JsonSchema;
 use serde::Deserialize;
+use stiction_control::{MAX_FIR_TAPS, PositionFirParams};
 use stiction_design::{
-    DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, Structure,
+    DampingOptimum, DesignRequest, Drive, EstimatorKind, ExplicitGains, LoopMode, PositionFir,
+    SpeedControllerForm, Structure,
 };
 use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stribeck};
 use stiction_sim::plant::{Cogging, Plant};
@@ -164,6 +166,11 @@ struct RawStructure {
     kw: Option<f64>,
     ka: Option<f64>,
     min_damping: Option<f64>,
+    speed_controller: Option<String>,
+    speed_filter: Option<Vec<f64>>,
+    output_gain: Option<f64>,
+    output_limit: Option<f64>,
+    injected: Option<RawSignal>,
 }
 
 /// Levenshtein distance (for "did you mean").
@@ -447,17 +454,79 @@ fn structure_of(i: usize, s: &RawStructure) -> Result<Structure, InputError> {
     }
 }
 
+/// The controller's output stage in per-unit: `g` (per-unit torque per controller unit) and the
+/// limit in controller units (default: the drive's torque limit). A designed structure computes in
+/// per-unit torque (`g = 1`, the arithmetic of the per-unit model whatever the file's units); a
+/// structure with explicit gains in an SI file computes in the torque unit (N m or N) unless its
+/// `output_gain` says otherwise.
+fn output_stage(
+    p: &str,
+    s: &RawStructure,
+    units: &Units,
+    torque_limit: Option<f64>,
+) -> Result<(Option<f64>, Option<f64>), InputError> {
+    let explicit = s.ti.is_some() || s.kw.is_some() || s.ka.is_some();
+    let g = match s.output_gain {
+        Some(g) => {
+            let unit = if units.is_per_unit() {
+                "p.u. torque per controller unit".to_string()
+            } else {
+                format!("{} per controller unit", units.torque_unit())
+            };
+            units.torque_in(to_f64_check(
+                &format!("{p}.output_gain"),
+                g,
+                g > 0.0,
+                &format!("> 0 ({unit})"),
+            )?)
+        }
+        None if explicit => units.torque_in(1.0),
+        None => 1.0,
+    };
+    if let Some(l) = s.output_limit {
+        to_f64_check(
+            &format!("{p}.output_limit"),
+            l,
+            l > 0.0,
+            "> 0 (controller units)",
+        )?;
+    }
+    let limit = s.output_limit.or(torque_limit.map(|l| l / g));
+    Ok(((g != 1.0).then_some(g), limit))
+}
+
+fn speed_filter(p: &str, c: &[f64]) -> Result<PositionFir<f64>, InputError> {
+    PositionFir::try_new(PositionFirParams { coefficients: c }).map_err(|_| {
+        bad(format!(
+            "{p}.speed_filter must be 1 to {MAX_FIR_TAPS} finite coefficients [c0, c1, ...] \
+             (c0 on the newest position) summing to 1, got {c:?}"
+        ))
+    })
+}
+
 fn request(
     i: usize,
     s: &RawStructure,
     drive: Drive,
     mode: LoopMode,
     torque_limit: Option<f64>,
+    units: &Units,
 ) -> Result<DesignRequest, InputError> {
     let p = format!("structure[{i}]");
     let st = structure_of(i, s)?;
     let mut req = DesignRequest::new(drive, mode, st);
-    req.torque_limit = torque_limit;
+    (req.output_gain, req.output_limit) = output_stage(&p, s, units, torque_limit)?;
+    if let Some(c) = &s.speed_filter {
+        req.speed_filter = Some(speed_filter(&p, c)?);
+    }
+    let form = match s.speed_controller.as_deref() {
+        None => SpeedControllerForm::Ip,
+        Some(f) => match choose(&format!("{p}.speed_controller"), f, &["i-p", "pi", "p"])? {
+            "pi" => SpeedControllerForm::Pi,
+            "p" => SpeedControllerForm::P,
+            _ => SpeedControllerForm::Ip,
+        },
+    };
     req.min_damping = s.min_damping;
     let what = format!("structure \"{}\" ({})", s.name, st.name());
     // `tf` is the structure's own filter: TF1, TF2 or the DOB's TF.
@@ -503,11 +572,44 @@ fn request(
         req.optimum = Some(opt);
     }
     let explicit = s.ti.is_some() || s.kw.is_some() || s.ka.is_some();
+    if !explicit && form != SpeedControllerForm::Ip {
+        return Err(bad(format!(
+            "{p}.speed_controller = \"{}\" needs explicit gains (kw{}{}): the damping-optimum \
+             design (Table I) is for the i-p form",
+            s.speed_controller.as_deref().unwrap_or_default(),
+            if form == SpeedControllerForm::P {
+                ""
+            } else {
+                ", ti"
+            },
+            if mode == LoopMode::Position {
+                ", ka"
+            } else {
+                ""
+            },
+        )));
+    }
     if explicit {
-        let ti = require(&format!("{p}.ti"), s.ti, "explicit gains (with kw, ka)")?;
+        // Gains in the file's units: in SI, Ka in 1/s, Kw in controller units per speed unit,
+        // TI with the integral gain 1/TI in controller units per speed unit per s.
+        let (ka_k, w_k) = if units.is_per_unit() {
+            (1.0, 1.0)
+        } else {
+            (units.tb(), units.speed_base)
+        };
+        let ti = if form == SpeedControllerForm::P {
+            not_for(
+                &format!("{p}.ti"),
+                &s.ti,
+                "speed_controller = \"p\" (no integral)",
+            )?;
+            None
+        } else {
+            let ti = require(&format!("{p}.ti"), s.ti, "explicit gains (with kw, ka)")?;
+            Some(to_f64_check(&format!("{p}.ti"), ti, ti > 0.0, "> 0")? / w_k)
+        };
         let kw = require(&format!("{p}.kw"), s.kw, "explicit gains (with ti, ka)")?;
-        to_f64_check(&format!("{p}.ti"), ti, ti > 0.0, "> 0")?;
-        to_f64_check(&format!("{p}.kw"), kw, kw >= 0.0, ">= 0")?;
+        let kw = to_f64_check(&format!("{p}.kw"), kw, kw >= 0.0, ">= 0")? * w_k;
         let km = s.km.unwrap_or(0.0);
         to_f64_check(&format!("{p}.km"), km, km >= 0.0, ">= 0")?;
         if km > 0.0 && !matches!(st, Structure::AccelerationFeedback(_)) {
@@ -518,7 +620,7 @@ fn request(
         let ka = match mode {
             LoopMode::Position => {
                 let ka = require(&format!("{p}.ka"), s.ka, "explicit gains in position mode")?;
-                Some(to_f64_check(&format!("{p}.ka"), ka, ka > 0.0, "> 0")?)
+                Some(to_f64_check(&format!("{p}.ka"), ka, ka > 0.0, "> 0")? * ka_k)
             }
             LoopMode::Speed => {
                 not_for(&format!("{p}.ka"), &s.ka, "speed mode (no position loop)")?;
@@ -530,7 +632,13 @@ fn request(
             &s.te,
             "explicit gains (te is a design input)",
         )?;
-        req.gains = Some(ExplicitGains { ti, kw, km, ka });
+        req.gains = Some(ExplicitGains {
+            form,
+            ti,
+            kw,
+            km,
+            ka,
+        });
     } else {
         if !matches!(st, Structure::AccelerationFeedback(_)) {
             not_for(
@@ -729,10 +837,11 @@ fn convert(
             .iter()
             .map(|&s| {
                 let mut r = DesignRequest::new(ddrive, mode, s);
-                r.torque_limit = torque_limit;
+                r.output_limit = torque_limit;
                 StructureSpec {
                     name: s.name(),
                     request: r,
+                    injected: None,
                 }
             })
             .collect()
@@ -743,7 +852,25 @@ fn convert(
             .map(|(i, s)| {
                 Ok(StructureSpec {
                     name: s.name.clone(),
-                    request: request(i + 1, s, ddrive, mode, torque_limit)?,
+                    request: request(i + 1, s, ddrive, mode, torque_limit, &units)?,
+                    injected: match &s.injected {
+                        Some(sig) => {
+                            not_for(
+                                &format!("structure[{}].injected.mode", i + 1),
+                                &sig.mode,
+                                "an injected signal",
+                            )?;
+                            Some(signal(
+                                &format!("structure[{}].injected", i + 1),
+                                sig,
+                                base,
+                                LoopMode::Position,
+                                tb,
+                                sources,
+                            )?)
+                        }
+                        None => None,
+                    },
                 })
             })
             .collect::<Result<Vec<_>, InputError>>()?

@@ -30,6 +30,9 @@ pub struct StructureSpec {
     pub name: String,
     /// The design request (its `drive` is the design model: `design_tm`, not the true `TM`).
     pub request: DesignRequest,
+    /// A test signal added at the controller output (controller units, after the limit), as in
+    /// an identification experiment; `None` in normal operation.
+    pub injected: Option<Signal>,
 }
 
 /// A validated scenario. Build it with a struct literal, then call [`Scenario::validate`]
@@ -128,6 +131,23 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 impl ScenarioError {
+    /// An [`ScenarioError::Invalid`] whose key is put under `prefix` (`injected.amplitude` ->
+    /// `structure[2].injected.amplitude`); other errors unchanged.
+    fn renamed(self, prefix: &str) -> Self {
+        match self {
+            ScenarioError::Invalid {
+                field,
+                constraint,
+                value,
+            } => ScenarioError::Invalid {
+                field: format!("{prefix}.{field}"),
+                constraint,
+                value,
+            },
+            e => e,
+        }
+    }
+
     /// An [`ScenarioError::Invalid`] for a numeric value.
     pub fn invalid(field: impl Into<String>, constraint: impl Into<String>, value: f64) -> Self {
         ScenarioError::Invalid {
@@ -360,6 +380,10 @@ impl Scenario {
                     value: format!("{:?}", s.request.drive),
                 });
             }
+            if let Some(sig) = &s.injected {
+                sig.validate("injected")
+                    .map_err(|e| self.file_error(e).renamed(&format!("structure[{}]", i + 1)))?;
+            }
             if s.request.mode != self.mode {
                 return Err(ScenarioError::Invalid {
                     field: format!("structure[{}]", i + 1),
@@ -413,11 +437,17 @@ impl Scenario {
                 error,
             }
         })?;
+        if let Some(sig) = &self.structures[i].injected {
+            ctl = ctl
+                .with_injected(sig.clone())
+                .map_err(|e| self.file_error(e).renamed(&format!("structure[{}]", i + 1)))?;
+        }
         let mut trace = engine
             .run(&mut ctl, &self.reference, self.duration)
             .map_err(err)?;
         if !self.units.is_per_unit() {
-            self.to_file_units(&mut trace);
+            let g = self.structures[i].request.output_gain.unwrap_or(1.0);
+            self.to_file_units(&mut trace, g);
         }
         Ok(Run {
             structure: name.clone(),
@@ -428,7 +458,9 @@ impl Scenario {
 
     /// Converts a per-unit trace into the scenario's units: positions are per-unit already (the
     /// base is one position unit), speeds times the speed base, torques times the torque base.
-    pub fn to_file_units(&self, trace: &mut Trace) {
+    /// The speed controller's breakdown (controller units, `output_gain` per-unit torque each)
+    /// becomes the equivalent torque.
+    pub fn to_file_units(&self, trace: &mut Trace, output_gain: f64) {
         let (ws, ms) = (self.units.speed_out(), self.units.torque_out());
         let scale = |v: &mut Vec<f64>, k: f64| v.iter_mut().for_each(|x| *x *= k);
         if self.mode == LoopMode::Speed {
@@ -445,8 +477,7 @@ impl Scenario {
         ] {
             scale(v, ms);
         }
-        // Controller channels by name: the speeds, the flag, and torques (the breakdown and the
-        // estimates).
+        // Controller channels by name: speeds, torque estimates, controller units.
         let nc = trace.channel_names.len();
         if nc > 0 {
             let factors: Vec<f64> = trace
@@ -454,8 +485,9 @@ impl Scenario {
                 .iter()
                 .map(|n| match *n {
                     "speed_ref" | "speed_meas" => ws,
+                    "accel_estimate" | "disturbance_estimate" => ms,
                     "saturated" => 1.0,
-                    _ => ms,
+                    _ => ms * output_gain,
                 })
                 .collect();
             for (i, x) in trace.channels.iter_mut().enumerate() {
@@ -528,6 +560,7 @@ pub fn default_step(amplitude: f64) -> Scenario {
         .map(|&s| StructureSpec {
             name: s.name(),
             request: DesignRequest::new(drive, LoopMode::Position, s),
+            injected: None,
         })
         .collect();
     Scenario {

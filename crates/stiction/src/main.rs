@@ -196,14 +196,33 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     s.push_str(&output::table(&header, &rows));
     for (st, (d, v)) in sc.structures.iter().zip(designs.iter().zip(&values)) {
+        let c = &d.coefficients;
+        let own = c.form != stiction_design::SpeedControllerForm::Ip
+            || c.speed_filter.is_some()
+            || c.output_gain != 1.0;
+        let controller = if own {
+            format!(
+                "  controller:               {} form, speed {}, output gain {} (the table's gains \
+                 are torque gains: controller gains times the output gain)\n",
+                export::form_name(c.form),
+                c.speed_filter.map_or("by eq. (1)".to_string(), |f| format!(
+                    "by a FIR filter {:?} on the position",
+                    f.coefficients()
+                )),
+                c.output_gain
+            )
+        } else {
+            String::new()
+        };
+        let or_dash = |t: String| if t.is_empty() { "-".to_string() } else { t };
         let _ = std::fmt::Write::write_fmt(
             &mut s,
             format_args!(
-                "\n{}\n  polynomial (ascending s): {}\n  target A(s):              {}\n  continuous poles (1/s):   {}\n  discrete poles:           {}\n",
+                "\n{}\n{controller}  polynomial (ascending s): {}\n  target A(s):              {}\n  continuous poles (1/s):   {}\n  discrete poles:           {}\n",
                 st.name,
-                fmt_list(&d.polynomial),
-                fmt_list(&d.target),
-                fmt_poles(v.get("continuous_poles")),
+                or_dash(fmt_list(&d.polynomial)),
+                or_dash(fmt_list(&d.target)),
+                or_dash(fmt_poles(v.get("continuous_poles"))),
                 fmt_poles(v.get("discrete_poles")),
             ),
         );

@@ -1240,3 +1240,41 @@ fn si_scenario_outputs_say_their_units() {
     stdout_ok(bin().arg("simulate").arg(&j).arg("--out").arg(&out_j));
     assert_eq!(csv, std::fs::read_to_string(out_j.join("a.csv")).unwrap());
 }
+
+/// `stiction design` reports on a drive's existing controller (p form, FIR speed filter, output
+/// gain): the exact discrete poles and the largest |z|, no damping-optimum polynomial, and the
+/// controller's form in text and JSON.
+#[test]
+fn design_reports_on_a_drives_own_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("pp.toml");
+    std::fs::write(
+        &f,
+        "name = \"P/P drive\"\nduration = 0.2\n[reference]\namplitude = 0.01\n[[structure]]\n\
+         name = \"P + P\"\nkind = \"standard\"\nspeed_controller = \"p\"\nka = 20\nkw = 6\n\
+         speed_filter = [0.5, 0.5]\noutput_gain = 0.5\n",
+    )
+    .unwrap();
+    let text = stdout_ok(bin().arg("design").arg(&f));
+    assert!(
+        text.contains("p form, speed by a FIR filter [0.5, 0.5]"),
+        "{text}"
+    );
+    assert!(text.contains("polynomial (ascending s): -"), "{text}");
+    let v: Value =
+        serde_json::from_str(&stdout_ok(bin().arg("design").arg(&f).arg("--json"))).unwrap();
+    let s = &v["structures"][0];
+    assert_eq!(s["speed_controller"], "p");
+    assert_eq!(s["output_gain"], 0.5);
+    assert_eq!(s["ti"], Value::Null);
+    // Torque gains: Kw = 6 controller units per p.u. speed times 0.5 p.u. torque per unit.
+    assert_eq!(s["kw"], 3.0);
+    let poles = s["discrete_poles"].as_array().unwrap();
+    assert_eq!(
+        poles.len(),
+        5,
+        "plant m1, w, a; differentiator am[k-1]; one FIR difference"
+    );
+    let maxz = s["max_pole_magnitude"].as_f64().unwrap();
+    assert!(maxz > 0.9 && maxz < 1.0, "{maxz}");
+}
