@@ -185,6 +185,17 @@ impl Out<'_> {
             ))
         };
         let target = resolve(dir).map_err(|e| cannot(dir, e))?;
+        // The working folder (or one holding it) is never replaced: the shell would be left in a
+        // deleted folder, and the user's files with it.
+        if let Ok(cwd) = std::env::current_dir().and_then(|c| c.canonicalize())
+            && cwd.starts_with(&target)
+        {
+            return Err(Failure::Input(format!(
+                "--out {} is the current folder or holds it: replacing it would delete the folder \
+                 you are working in (refused even with --force); choose another --out",
+                dir.display()
+            )));
+        }
         for f in self.inputs {
             // Both the file's entry (a symbolic link is deleted with its folder) and its target.
             // (A file removed since it was read has no target left to protect.)

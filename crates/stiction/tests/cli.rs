@@ -1120,9 +1120,9 @@ fn table_file_inside_out_is_refused() {
     assert!(!o.join("inside.csv").exists());
 }
 
-/// `--out` naming the current folder: by its absolute path it is any other folder (refused when it
-/// holds the scenario, even with --force; refused without --force when it is not a stiction
-/// output); `.` and `..` are refused outright.
+/// `--out` naming the current folder by its absolute path, or a folder holding it, is refused even
+/// with --force (replacing it would delete the folder the user works in); `.` and `..` are refused
+/// outright.
 #[test]
 fn out_as_the_absolute_current_folder_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1141,18 +1141,23 @@ fn out_as_the_absolute_current_folder_is_refused() {
             if force {
                 c.arg("--force");
             }
-            assert_refused(&mut c, root, &["scenario.toml is inside --out"]);
+            assert_refused(&mut c, root, &["is the current folder or holds it"]);
         }
-        assert_refused(
-            bin()
-                .current_dir(&cwd)
-                .arg(cmd)
-                .arg(&elsewhere)
-                .arg("--out")
-                .arg(&cwd),
-            root,
-            &["not written by stiction", "--force"],
-        );
+        // Whatever it holds, the working folder (or its parent) is never replaced, even with
+        // --force and an input elsewhere.
+        for out in [cwd.clone(), root.to_path_buf()] {
+            assert_refused(
+                bin()
+                    .current_dir(&cwd)
+                    .arg(cmd)
+                    .arg(&elsewhere)
+                    .arg("--out")
+                    .arg(&out)
+                    .arg("--force"),
+                root,
+                &["is the current folder or holds it"],
+            );
+        }
         for out in [".", "..", "./"] {
             assert_refused(
                 bin()
@@ -1277,4 +1282,42 @@ fn design_reports_on_a_drives_own_controller() {
     );
     let maxz = s["max_pole_magnitude"].as_f64().unwrap();
     assert!(maxz > 0.9 && maxz < 1.0, "{maxz}");
+}
+
+/// Bad input for the drive's own controller and the units: exit 2, the key and the constraint,
+/// nothing written, for `design`, `simulate` and `compare`.
+#[test]
+fn bad_controller_and_unit_keys_exit_2_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let st = "[[structure]]\nname = \"s\"\nkind = \"standard\"\n";
+    let cases = [
+        (
+            format!("{st}speed_controller = \"pid\"\n"),
+            "structure[1].speed_controller must be one of i-p | pi | p",
+        ),
+        (
+            format!("{st}speed_filter = []\n"),
+            "structure[1].speed_filter must be 1 to 8 finite coefficients",
+        ),
+        (
+            format!("{st}output_gain = 0\n"),
+            "structure[1].output_gain must be > 0",
+        ),
+        (
+            "[units]\nsystem = \"rotary\"\n[drive]\ninertia = 0.01\nrated_torque = 1\nrated_speed = 100\nmass = 2\n"
+                .to_string(),
+            "drive.mass does not apply to units.system = \"rotary\"",
+        ),
+    ];
+    for (i, (extra, want)) in cases.iter().enumerate() {
+        let body = format!("name = \"x\"\nduration = 0.1\n[reference]\namplitude = 0.001\n{extra}");
+        let f = write(root, &format!("bad{i}.toml"), &body);
+        let out = root.join(format!("out{i}"));
+        assert_refused(bin().arg("design").arg(&f), root, &[want]);
+        for cmd in ["simulate", "compare"] {
+            assert_refused(bin().arg(cmd).arg(&f).arg("--out").arg(&out), root, &[want]);
+        }
+        assert!(!out.exists());
+    }
 }

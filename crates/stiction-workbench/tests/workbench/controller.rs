@@ -34,13 +34,12 @@ fn assert_exact_loop(sc: &Scenario, unit_step: f64) {
         assert!(n >= 100);
         let peak = an.step.output.iter().fold(0.0f64, |m, v| m.max(v.abs())) * unit_step;
         assert!(peak > 0.0);
-        for k in 0..n {
-            let model = an.step.output[k] * unit_step;
+        for (k, (yk, m)) in y.iter().zip(&an.step.output).take(n).enumerate() {
+            let model = m * unit_step;
             assert!(
-                (y[k] - model).abs() <= 1e-9 * peak,
-                "{}: k = {k}: simulated {} vs exact loop {model}",
+                (yk - model).abs() <= 1e-9 * peak,
+                "{}: k = {k}: simulated {yk} vs exact loop {model}",
                 sc.structures[i].name,
-                y[k]
             );
         }
     }
@@ -139,8 +138,8 @@ fn output_gain_of_a_designed_structure_keeps_the_loop() {
     }
     // The controller's own output is in its units: u = m1R / g.
     let u = rb.trace.channel("output").unwrap();
-    for k in 0..rb.trace.len() {
-        assert!((u[k] * 0.25 - rb.trace.torque_ref[k]).abs() <= 1e-15);
+    for (uk, m) in u.iter().zip(&rb.trace.torque_ref) {
+        assert!((uk * 0.25 - m).abs() <= 1e-15);
     }
 }
 
@@ -172,16 +171,12 @@ frequency = 40
     let tr = &run.trace;
     let u = tr.channel("output").unwrap();
     let mut injected_seen = 0.0f64;
-    for k in 0..tr.len() {
-        let inj = 0.3 * (std::f64::consts::TAU * 40.0 * tr.t[k]).sin();
+    for (k, (uk, (t, m))) in u.iter().zip(tr.t.iter().zip(&tr.torque_ref)).enumerate() {
+        let inj = 0.3 * (std::f64::consts::TAU * 40.0 * t).sin();
         injected_seen = injected_seen.max(inj.abs());
-        assert!(u[k].abs() <= 0.6, "k = {k}: u = {}", u[k]);
-        let want = 0.5 * (u[k] + inj);
-        assert!(
-            (tr.torque_ref[k] - want).abs() <= 1e-15,
-            "k = {k}: {} vs {want}",
-            tr.torque_ref[k]
-        );
+        assert!(uk.abs() <= 0.6, "k = {k}: u = {uk}");
+        let want = 0.5 * (uk + inj);
+        assert!((m - want).abs() <= 1e-15, "k = {k}: {m} vs {want}");
     }
     assert!(injected_seen > 0.29);
 }
