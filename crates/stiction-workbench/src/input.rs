@@ -902,21 +902,31 @@ fn convert(
     Ok(sc)
 }
 
+/// The linear SI form's drive keys.
+fn linear_keys(d: &RawDrive) -> [(&'static str, Option<f64>); 3] {
+    [
+        ("drive.mass", d.mass),
+        ("drive.rated_force", d.rated_force),
+        ("drive.force_limit", d.force_limit),
+    ]
+}
+
+/// Refuses every present key of `keys`: they do not apply to `what`.
+fn none_of(keys: &[(&str, Option<f64>)], what: &str) -> Result<(), InputError> {
+    for (key, v) in keys {
+        not_for(key, v, what)?;
+    }
+    Ok(())
+}
+
 /// The drive of a per-unit scenario: `tm`, `tb`, or the physical-units form (TM = J wn / Mn,
 /// TB = 60 / n: one revolution is the position base, encoder quantum 1 / counts, torque limit
 /// peak / rated). Returns `(TM, TB, torque limit, encoder quantum)`.
 fn per_unit_drive(d: &RawDrive) -> Result<(f64, f64, Option<f64>, Option<f64>), InputError> {
-    for (key, v) in [
-        ("mass", d.mass),
-        ("rated_force", d.rated_force),
-        ("force_limit", d.force_limit),
-    ] {
-        not_for(
-            &format!("drive.{key}"),
-            &v,
-            "a per-unit scenario (the linear SI form needs [units] system = \"linear\")",
-        )?;
-    }
+    none_of(
+        &linear_keys(d),
+        "a per-unit scenario (the linear SI form needs [units] system = \"linear\")",
+    )?;
     let physical = d.inertia.is_some() || d.rated_torque.is_some() || d.rated_speed.is_some();
     let (tm, tb) = if physical {
         not_for(
@@ -1072,33 +1082,21 @@ fn si_drive(d: &RawDrive, u: &Units) -> Result<(f64, f64, Option<f64>, Option<f6
         not_for(&format!("drive.{key}"), &v, &format!("{what}{hint}"))?;
     }
     let (inertia_key, inertia, limit_key, limit) = if linear {
-        for (key, v) in [
-            ("inertia", d.inertia),
-            ("rated_torque", d.rated_torque),
-            ("torque_limit", d.torque_limit),
-            ("encoder_counts", d.encoder_counts),
-        ] {
-            not_for(
-                &format!("drive.{key}"),
-                &v,
-                &format!(
-                    "{what} (linear keys: mass, rated_force, force_limit, encoder_resolution)"
-                ),
-            )?;
-        }
+        none_of(
+            &[
+                ("drive.inertia", d.inertia),
+                ("drive.rated_torque", d.rated_torque),
+                ("drive.torque_limit", d.torque_limit),
+                ("drive.encoder_counts", d.encoder_counts),
+            ],
+            &format!("{what} (linear keys: mass, rated_force, force_limit, encoder_resolution)"),
+        )?;
         ("drive.mass", d.mass, "drive.force_limit", d.force_limit)
     } else {
-        for (key, v) in [
-            ("mass", d.mass),
-            ("rated_force", d.rated_force),
-            ("force_limit", d.force_limit),
-        ] {
-            not_for(
-                &format!("drive.{key}"),
-                &v,
-                &format!("{what} (rotary keys: inertia, rated_torque, torque_limit)"),
-            )?;
-        }
+        none_of(
+            &linear_keys(d),
+            &format!("{what} (rotary keys: inertia, rated_torque, torque_limit)"),
+        )?;
         (
             "drive.inertia",
             d.inertia,

@@ -222,17 +222,15 @@ start = 0.15
     assert_same(&pu2, &run(&linear), v, f);
 }
 
-/// Speed mode with LuGre friction (its `sigma` coefficients scale as torque per speed) and a sine
-/// speed reference through zero: per-unit against rotary rad, rad/s and against linear.
-#[test]
-fn speed_mode_lugre_per_unit_rotary_and_linear_agree() {
-    let pu = run(&format!(
+/// The per-unit LuGre speed-mode scenario with base time `tb`.
+fn lugre_per_unit(tb: f64) -> String {
+    format!(
         r#"
 name = "pu"
 duration = 0.4
 [drive]
 tm = 0.1
-tb = 0.005
+tb = {tb:e}
 [friction]
 model = "lugre"
 static = 0.1
@@ -249,7 +247,14 @@ frequency = 4
 [metrics]
 stick_speed = 1e-4
 {STRUCTURES}"#
-    ));
+    )
+}
+
+/// Speed mode with LuGre friction (its `sigma` coefficients scale as torque per speed) and a sine
+/// speed reference through zero: per-unit against rotary rad, rad/s and against linear.
+#[test]
+fn speed_mode_lugre_per_unit_rotary_and_linear_agree() {
+    let pu = run(&lugre_per_unit(0.005));
     // rad/s with rated 200 rad/s: TB = 1/200 = 0.005 s; rated torque 3 N m.
     let (w, mn) = (200.0, 3.0);
     let k = mn / w;
@@ -292,30 +297,7 @@ stick_speed = {st:e}
     assert_same(&pu, &run(&rotary), w, mn);
     // Linear, rated 1/0.005 = 200 m/s would be odd; the same TB with 0.2 m/s needs a 1 mm
     // position unit, which SI does not have: compare against per-unit TB = 1 / 0.2 = 5 s instead.
-    let pu5 = run(&format!(
-        r#"
-name = "pu5"
-duration = 0.4
-[drive]
-tm = 0.1
-tb = 5.0
-[friction]
-model = "lugre"
-static = 0.1
-coulomb = 0.07
-stribeck_speed = 0.001
-sigma0 = 1e5
-sigma1 = 150
-sigma2 = 0.01
-[reference]
-mode = "speed"
-shape = "sine"
-amplitude = 0.02
-frequency = 4
-[metrics]
-stick_speed = 1e-4
-{STRUCTURES}"#
-    ));
+    let pu5 = run(&lugre_per_unit(5.0));
     let (v, f) = (0.2, 120.0);
     let k = f / v;
     let linear = format!(
