@@ -129,13 +129,23 @@ pub fn metrics_json(r: &StructureResult) -> Value {
 /// Metrics of one scenario.
 pub fn scenario_json(sr: &ScenarioResult) -> Value {
     let sc = &sr.scenario;
-    json!({
+    let mut v = json!({
         "scenario": sc.name,
         "mode": mode_name(sc),
         "duration": sc.duration,
         "window_start": sc.window_start,
         "structures": sr.structures.iter().map(metrics_json).collect::<Vec<_>>(),
-    })
+    });
+    if !sc.units.is_per_unit()
+        && let Some(o) = v.as_object_mut()
+    {
+        let units: serde_json::Map<String, Value> = crate::metrics::FIELD_NAMES
+            .iter()
+            .filter_map(|n| metric_unit(sc, n).map(|u| ((*n).to_string(), Value::from(u))))
+            .collect();
+        o.insert("units".into(), Value::Object(units));
+    }
+    v
 }
 
 /// `position` or `speed`.
@@ -289,5 +299,44 @@ impl DesignUnits {
             "position": u.position_unit(), "speed": u.speed_unit(), "torque": u.torque_unit(),
             "ka": ka, "kw": kw, "ti": ti, "noise_gain": noise, "stiffness": stiffness,
         })
+    }
+}
+
+/// The unit of metric `name` (one of [`crate::metrics::FIELD_NAMES`]) in an SI scenario's units
+/// (`rev s` for a position IAE), `None` for a per-unit scenario and for dimensionless metrics
+/// (counts, the flag, percentages). `y` is the controlled output: a position in position mode, a
+/// speed in speed mode.
+pub fn metric_unit(sc: &Scenario, name: &str) -> Option<String> {
+    let u = &sc.units;
+    if u.is_per_unit() {
+        return None;
+    }
+    let y = match sc.mode {
+        LoopMode::Position => u.position_unit(),
+        LoopMode::Speed => u.speed_unit(),
+    };
+    Some(match name {
+        "iae" => format!("{y} s"),
+        "ise" => format!("({y})^2 s"),
+        "itae" => format!("{y} s^2"),
+        "max_abs_error"
+        | "final_error"
+        | "steady_state_error"
+        | "limit_cycle_amplitude"
+        | "reversal_peak_error"
+        | "load_peak_deviation" => y.to_string(),
+        "rise_time" | "settling_time" | "stuck_time" | "limit_cycle_period"
+        | "flat_spot_duration" | "load_recovery_time" => "s".to_string(),
+        "speed_ripple_rms" | "speed_ripple_pp" => u.speed_unit().to_string(),
+        "torque_ref_rms" | "torque_noise_rms" => u.torque_unit().to_string(),
+        _ => return None,
+    })
+}
+
+/// `label [unit]` for metric `name` in an SI scenario, `label` otherwise.
+pub fn metric_label(sc: &Scenario, name: &str, label: &str) -> String {
+    match metric_unit(sc, name) {
+        Some(unit) => format!("{label} [{unit}]"),
+        None => label.to_string(),
     }
 }

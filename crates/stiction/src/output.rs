@@ -3,7 +3,7 @@
 use std::path::{Component, Path, PathBuf};
 
 use stiction_design::Design;
-use stiction_workbench::export::{csv, scenario_json};
+use stiction_workbench::export::{csv, metric_label, scenario_json};
 use stiction_workbench::{Failure, ScenarioResult, slug};
 
 /// A plain text table (first column left-aligned, the rest right-aligned).
@@ -98,9 +98,20 @@ pub fn main_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
 
 /// The main table of one scenario as text.
 pub fn main_table(sr: &ScenarioResult) -> String {
-    let mut h = vec!["structure"];
-    h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
+    let h = main_header(sr);
+    let h: Vec<&str> = h.iter().map(String::as_str).collect();
     table(&h, &main_rows(sr))
+}
+
+/// Header of the main table; in an SI scenario every column with its unit.
+pub fn main_header(sr: &ScenarioResult) -> Vec<String> {
+    let mut h = vec!["structure".to_string()];
+    h.extend(
+        MAIN_COLUMNS
+            .iter()
+            .map(|(t, k)| metric_label(&sr.scenario, k, t)),
+    );
+    h
 }
 
 /// Every metric of one scenario (one row per metric, one column per structure), the terminal's
@@ -112,7 +123,7 @@ pub fn all_metrics_table(sr: &ScenarioResult) -> String {
     let rows: Vec<Vec<String>> = stiction_workbench::metrics::FIELD_NAMES
         .iter()
         .map(|name| {
-            let mut row = vec![(*name).to_string()];
+            let mut row = vec![metric_label(&sr.scenario, name, name)];
             let get =
                 |f: &[(&str, Option<f64>)]| f.iter().find(|(k, _)| k == name).and_then(|(_, v)| *v);
             row.extend(fields.iter().map(|f| match (*name, get(f)) {

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use stiction_sim::FrictionModel;
 use stiction_workbench::Scenario;
 
-use crate::output::{MAIN_COLUMNS, cell, main_rows};
+use crate::output::{cell, main_rows};
 use stiction_workbench::ScenarioResult;
 use stiction_workbench::export::{mode_name, num};
 
@@ -281,13 +281,17 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         s.push_str("<h3>Design</h3>");
         s.push_str(&html_table(&DESIGN_HEADER, &design_rows(sr)));
         s.push_str("<h3>Metrics</h3>");
-        let mut h = vec!["structure"];
-        h.extend(MAIN_COLUMNS.iter().map(|(t, _)| *t));
+        let h = crate::output::main_header(sr);
+        let h: Vec<&str> = h.iter().map(String::as_str).collect();
         s.push_str(&html_table(&h, &main_rows(sr)));
         let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
         // Every metric, for the record (definitions in the README).
+        let labels: Vec<String> = stiction_workbench::metrics::FIELD_NAMES
+            .iter()
+            .map(|n| stiction_workbench::export::metric_label(&sr.scenario, n, n))
+            .collect();
         let mut h = vec!["structure"];
-        h.extend(stiction_workbench::metrics::FIELD_NAMES);
+        h.extend(labels.iter().map(String::as_str));
         let rows: Vec<Vec<String>> = sr
             .structures
             .iter()

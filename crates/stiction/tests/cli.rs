@@ -1220,7 +1220,18 @@ fn si_scenario_outputs_say_their_units() {
     let f = dir.path().join("si.toml");
     std::fs::write(&f, toml_src).unwrap();
     let out = dir.path().join("out");
-    stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    let text = stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    assert!(
+        text.contains("IAE [rev s]") && text.contains("m1R noise [N m]"),
+        "{text}"
+    );
+    assert!(text.contains("torque_ref_rms [N m]"), "{text}");
+    let m: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["units"]["iae"], "rev s");
+    assert_eq!(m["units"]["speed_ripple_rms"], "rpm");
+    let svg = std::fs::read_to_string(out.join("si.svg")).unwrap();
+    assert!(svg.contains("position a (rev)") && svg.contains("m1R (N m)"));
     let csv = std::fs::read_to_string(out.join("a.csv")).unwrap();
     assert!(
         csv.starts_with(
