@@ -1,8 +1,6 @@
 //! Data forms of results shared by every front end: the per-structure CSV, the metrics and design
 //! JSON. Deterministic: the same results give the same bytes.
 
-use std::fmt::Write as _;
-
 use serde_json::{Value, json};
 use stiction_design::linalg::roots;
 use stiction_design::{Design, LoopMode, SpeedControllerForm, analyze};
@@ -14,13 +12,23 @@ use crate::units::Units;
 /// Number formatting shared by CSV and tables: shortest round-trip digits, exponent form for very
 /// small or large magnitudes. Deterministic.
 pub fn num(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 {
-        "0".into()
-    } else if (1e-4..1e7).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
+    Num(v).to_string()
+}
+
+/// [`num`] as a `Display` value, written without an intermediate string.
+#[derive(Clone, Copy, Debug)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 {
+            f.write_str("0")
+        } else if (1e-4..1e7).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
     }
 }
 
@@ -64,39 +72,51 @@ pub fn csv_header(sc: &Scenario) -> String {
 }
 
 /// One CSV per structure, every sampling instant, in the scenario's units; empty cells where the
-/// structure has no estimate.
+/// structure has no estimate. In memory; [`write_csv`] streams the same bytes.
 pub fn csv(sc: &Scenario, r: &StructureResult) -> String {
+    let mut out = Vec::with_capacity(r.run.trace.len() * 120);
+    // Writing into a Vec cannot fail, and the bytes are ASCII.
+    let _ = write_csv(&mut out, sc, r);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// Writes the CSV of one structure to `w` row by row (no copy of the trace, no string per value):
+/// what a front end uses to stream a long run to a file.
+pub fn write_csv<W: std::io::Write>(
+    w: &mut W,
+    sc: &Scenario,
+    r: &StructureResult,
+) -> std::io::Result<()> {
     let tr = &r.run.trace;
     // The estimate columns are found by name: the controller reports them only when they exist.
-    let ae = tr.channel("accel_estimate");
-    let de = tr.channel("disturbance_estimate");
-    let mut s = String::with_capacity(tr.len() * 120);
-    s.push_str(&csv_header(sc));
-    s.push('\n');
+    let nc = tr.channel_names.len();
+    let col = |name: &str| tr.channel_names.iter().position(|n| *n == name);
+    let (ae, de) = (col("accel_estimate"), col("disturbance_estimate"));
+    writeln!(w, "{}", csv_header(sc))?;
     for k in 0..tr.len() {
-        let _ = write!(
-            s,
+        write!(
+            w,
             "{},{},{},{},{},{},{},{},{},",
-            num(tr.t[k]),
-            num(tr.reference[k]),
-            num(tr.position[k]),
-            num(tr.speed[k]),
-            num(tr.speed_measured[k]),
-            num(tr.torque_ref[k]),
-            num(tr.torque[k]),
-            num(tr.friction[k]),
-            num(tr.load[k]),
-        );
-        if let Some(a) = &ae {
-            s.push_str(&num(a[k]));
+            Num(tr.t[k]),
+            Num(tr.reference[k]),
+            Num(tr.position[k]),
+            Num(tr.speed[k]),
+            Num(tr.speed_measured[k]),
+            Num(tr.torque_ref[k]),
+            Num(tr.torque[k]),
+            Num(tr.friction[k]),
+            Num(tr.load[k]),
+        )?;
+        if let Some(j) = ae {
+            write!(w, "{}", Num(tr.channels[k * nc + j]))?;
         }
-        s.push(',');
-        if let Some(d) = &de {
-            s.push_str(&num(d[k]));
+        w.write_all(b",")?;
+        if let Some(j) = de {
+            write!(w, "{}", Num(tr.channels[k * nc + j]))?;
         }
-        s.push('\n');
+        w.write_all(b"\n")?;
     }
-    s
+    Ok(())
 }
 
 fn opt(v: Option<f64>) -> Value {

@@ -12,6 +12,8 @@ pub mod units;
 
 pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
 pub use metrics::{Metrics, MetricsConfig};
-pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
+pub use run::{
+    Failure, Finish, ScenarioResult, StructureResult, run_all, run_all_with, run_all_with_progress,
+};
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};
 pub use units::{UnitSystem, Units};

@@ -92,6 +92,22 @@ pub fn run_all_with_progress(
     scenarios: Vec<Scenario>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<ScenarioResult>, Failure> {
+    run_all_with(scenarios, progress, &|_, r| Ok(r))
+}
+
+/// What a front end does with one finished structure, in the worker thread, before the next run
+/// starts there: write its CSV, keep a reduced trace. Called with the scenario and the result.
+pub type Finish<'a> =
+    dyn Fn(&Scenario, StructureResult) -> Result<StructureResult, Failure> + Sync + 'a;
+
+/// [`run_all_with_progress`], handing every structure's result to `finish` as soon as it is
+/// done; what `finish` returns is kept. So a long run can be streamed to a file and dropped
+/// instead of every trace waiting in memory for the last run.
+pub fn run_all_with(
+    scenarios: Vec<Scenario>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    finish: &Finish<'_>,
+) -> Result<Vec<ScenarioResult>, Failure> {
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
@@ -102,7 +118,7 @@ pub fn run_all_with_progress(
     let results: Vec<Result<StructureResult, Failure>> = jobs
         .par_iter()
         .map(|&(s, i)| {
-            let r = one(&scenarios[s], i);
+            let r = one(&scenarios[s], i).and_then(|r| finish(&scenarios[s], r));
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })

@@ -12,8 +12,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use progress::run_all;
-use stiction_workbench::{Failure, Scenario, export, input, slug, study};
+use progress::run_all_with;
+use stiction_workbench::{Failure, Scenario, StructureResult, export, input, slug, study};
 
 #[derive(Parser)]
 #[command(
@@ -262,18 +262,33 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
         force,
         inputs: &inputs,
     };
-    dest.check()?;
-    let results = run_all(vec![sc])?;
+    // The CSVs are streamed into the output folder as the runs finish; each run then keeps only
+    // a trace reduced to what the figure shows.
+    let staging = dest.begin()?;
+    let finish = |sc: &Scenario, mut r: StructureResult| {
+        staging.stream(&format!("{}.csv", slug(&r.run.structure)), |w| {
+            export::write_csv(w, sc, &r)
+        })?;
+        if let Some(small) = plot::reduce(sc, &r.run.trace) {
+            r.run.trace = small;
+        }
+        Ok(r)
+    };
+    let results = run_all_with(vec![sc], &finish)?;
     let sr = &results[0];
     let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
-    let files = output::simulate_files(sr, svg);
-    dest.write(&files)?;
+    staging.stream("metrics.json", |w| {
+        serde_json::to_writer_pretty(&mut *w, &export::scenario_json(sr))?;
+        w.write_all(b"\n")
+    })?;
+    staging.write(&format!("{}.svg", slug(&sr.scenario.name)), svg.as_bytes())?;
+    staging.commit()?;
     print(&format!(
         "{}\n{}\nall metrics\n{}\nwrote {} files to {}\n",
         sr.scenario.name,
         output::main_table(sr),
         output::all_metrics_table(sr),
-        files.len(),
+        sr.structures.len() + 2,
         out.display()
     ))
 }
@@ -308,7 +323,13 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
             )));
         }
     }
-    let results = run_all(scenarios)?;
+    let reduce = |sc: &Scenario, mut r: StructureResult| {
+        if let Some(small) = plot::reduce(sc, &r.run.trace) {
+            r.run.trace = small;
+        }
+        Ok(r)
+    };
+    let results = run_all_with(scenarios, &reduce)?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;
     let svgs: Vec<String> = results

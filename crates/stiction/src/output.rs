@@ -3,8 +3,8 @@
 use std::path::{Component, Path, PathBuf};
 
 use stiction_design::Design;
-use stiction_workbench::export::{csv, metric_label, scenario_json};
-use stiction_workbench::{Failure, ScenarioResult, slug};
+use stiction_workbench::export::metric_label;
+use stiction_workbench::{Failure, ScenarioResult};
 
 /// A plain text table (first column left-aligned, the rest right-aligned).
 pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
@@ -237,21 +237,36 @@ impl Out<'_> {
         Ok(())
     }
 
-    /// Writes `files` (name, contents) and the [`MARKER`] into the directory atomically:
-    /// everything goes into a fresh temporary directory beside it, which then replaces it. On any
-    /// failure or refusal nothing is left behind and an existing directory is untouched.
+    /// Writes `files` (name, contents) into the folder atomically: see [`Out::begin`].
     pub fn write(&self, files: &[(String, Vec<u8>)]) -> Result<(), Failure> {
+        let staging = self.begin()?;
+        for (name, data) in files {
+            staging.write(name, data)?;
+        }
+        staging.commit()
+    }
+
+    /// Starts writing: a fresh temporary folder beside `dir` (its missing parents created) that
+    /// receives the files, while the runs go on, and replaces `dir` at [`Staging::commit`]. If the
+    /// staging is dropped without a commit (a failed run, an error), the temporary folder and the
+    /// parents it created are removed and an existing `dir` is untouched.
+    pub fn begin(&self) -> Result<Staging<'_>, Failure> {
         let dir = self.dir;
-        let io = |what: &str, p: &Path, e: std::io::Error| {
-            Failure::Run(format!("{what} {}: {e}", p.display()))
-        };
         self.check()?;
         let parent = match dir.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        // `--out out/reversal` on a fresh checkout: the parent is created, only after every run succeeded.
-        std::fs::create_dir_all(&parent).map_err(|e| io("cannot create", &parent, e))?;
+        let mut created = Vec::new();
+        let mut p = parent.as_path();
+        while !p.as_os_str().is_empty() && !p.exists() {
+            created.push(p.to_path_buf());
+            match p.parent() {
+                Some(q) => p = q,
+                None => break,
+            }
+        }
+        std::fs::create_dir_all(&parent).map_err(|e| io_failure("cannot create", &parent, e))?;
         let base = dir
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -259,31 +274,90 @@ impl Out<'_> {
         let tmp = parent.join(format!(".{base}.tmp-{}", std::process::id()));
         let old = parent.join(format!(".{base}.old-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&tmp);
-        std::fs::create_dir(&tmp).map_err(|e| io("cannot create", &tmp, e))?;
-        let result = (|| {
-            let marker = (MARKER.to_string(), marker_text().into_bytes());
-            for (name, data) in files.iter().chain([&marker]) {
-                let p = tmp.join(name);
-                std::fs::write(&p, data).map_err(|e| io("cannot write", &p, e))?;
+        let staging = Staging {
+            out: self,
+            tmp,
+            old,
+            created,
+            done: false,
+        };
+        std::fs::create_dir(&staging.tmp)
+            .map_err(|e| io_failure("cannot create", &staging.tmp, e))?;
+        Ok(staging)
+    }
+}
+
+fn io_failure(what: &str, p: &Path, e: std::io::Error) -> Failure {
+    Failure::Run(format!("{what} {}: {e}", p.display()))
+}
+
+/// An output folder being written (see [`Out::begin`]).
+pub struct Staging<'a> {
+    out: &'a Out<'a>,
+    tmp: PathBuf,
+    old: PathBuf,
+    created: Vec<PathBuf>,
+    done: bool,
+}
+
+impl Staging<'_> {
+    /// Where the file `name` goes (to stream into it).
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.tmp.join(name)
+    }
+
+    /// Writes one file.
+    pub fn write(&self, name: &str, data: &[u8]) -> Result<(), Failure> {
+        let p = self.path(name);
+        std::fs::write(&p, data).map_err(|e| io_failure("cannot write", &p, e))
+    }
+
+    /// Streams one file through a buffer: `fill` writes its contents.
+    pub fn stream(
+        &self,
+        name: &str,
+        fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+    ) -> Result<(), Failure> {
+        use std::io::Write as _;
+        let p = self.path(name);
+        let f = std::fs::File::create(&p).map_err(|e| io_failure("cannot write", &p, e))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        fill(&mut w)
+            .and_then(|_| w.flush())
+            .map_err(|e| io_failure("cannot write", &p, e))
+    }
+
+    /// Adds the marker and replaces the output folder with the written one.
+    pub fn commit(mut self) -> Result<(), Failure> {
+        let dir = self.out.dir;
+        self.write(MARKER, marker_text().as_bytes())?;
+        // The folder may have changed while the scenarios ran.
+        self.out.check()?;
+        if dir.exists() {
+            std::fs::rename(dir, &self.old).map_err(|e| io_failure("cannot move aside", dir, e))?;
+            if let Err(e) = std::fs::rename(&self.tmp, dir) {
+                let _ = std::fs::rename(&self.old, dir);
+                return Err(io_failure("cannot rename into", dir, e));
             }
-            // The folder may have changed while the scenarios ran.
-            self.check()?;
-            if dir.exists() {
-                std::fs::rename(dir, &old).map_err(|e| io("cannot move aside", dir, e))?;
-                if let Err(e) = std::fs::rename(&tmp, dir) {
-                    let _ = std::fs::rename(&old, dir);
-                    return Err(io("cannot rename into", dir, e));
-                }
-                let _ = std::fs::remove_dir_all(&old);
-            } else {
-                std::fs::rename(&tmp, dir).map_err(|e| io("cannot rename into", dir, e))?;
-            }
-            Ok(())
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_dir_all(&tmp);
+            let _ = std::fs::remove_dir_all(&self.old);
+        } else {
+            std::fs::rename(&self.tmp, dir)
+                .map_err(|e| io_failure("cannot rename into", dir, e))?;
         }
-        result
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staging<'_> {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+            // Only the parents this run created, innermost first, and only while empty.
+            for p in &self.created {
+                let _ = std::fs::remove_dir(p);
+            }
+        }
     }
 }
 
@@ -318,25 +392,6 @@ fn entry(p: &Path) -> std::io::Result<PathBuf> {
         (Some(d), Some(n)) => Ok(resolve(d)?.join(n)),
         _ => resolve(&abs),
     }
-}
-
-/// `<slug>.csv` per structure, `metrics.json`, `<scenario-slug>.svg`.
-pub fn simulate_files(sr: &ScenarioResult, svg: String) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<(String, Vec<u8>)> = sr
-        .structures
-        .iter()
-        .map(|r| {
-            (
-                format!("{}.csv", slug(&r.run.structure)),
-                csv(&sr.scenario, r).into_bytes(),
-            )
-        })
-        .collect();
-    let mut js = serde_json::to_string_pretty(&scenario_json(sr)).unwrap_or_default();
-    js.push('\n');
-    files.push(("metrics.json".into(), js.into_bytes()));
-    files.push((format!("{}.svg", slug(&sr.scenario.name)), svg.into_bytes()));
-    files
 }
 
 /// Short label of a scenario: its name up to the first ` (`.

@@ -6,6 +6,8 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use stiction_design::LoopMode;
+use stiction_sim::Trace;
+use stiction_workbench::Scenario;
 
 use stiction_workbench::ScenarioResult;
 
@@ -167,8 +169,11 @@ fn draw_panel<DB: DrawingBackend>(
 /// The zoom window: around the first reversal of the speed reference if there is one, else the
 /// first quarter of the steady-state window of the metrics.
 fn zoom_window(sr: &ScenarioResult) -> (f64, f64, String) {
-    let sc = &sr.scenario;
-    let tr = &sr.structures[0].run.trace;
+    zoom_of(&sr.scenario, &sr.structures[0].run.trace)
+}
+
+/// [`zoom_window`] from one structure's trace (the reference is the same for all of them).
+fn zoom_of(sc: &Scenario, tr: &Trace) -> (f64, f64, String) {
     let n = tr.len();
     let v: Vec<f64> = match sc.mode {
         LoopMode::Speed => tr.reference.clone(),
@@ -216,6 +221,93 @@ fn zoom_window(sr: &ScenarioResult) -> (f64, f64, String) {
             sc.window_start, b
         ),
     )
+}
+
+/// Runs up to this many samples are plotted from the full trace.
+pub const PLOT_SAMPLES: usize = 40_000;
+
+/// A long trace reduced to what the figures show, so that a finished run need not be kept whole
+/// (the CSV is written from the full trace before): in each of [`PLOT_SAMPLES`]` / 4` buckets of
+/// the run, and of the zoom window, the first sample and the samples where a plotted signal
+/// (reference, position, speed, torque reference, friction) has its minimum or maximum. The
+/// min/max decimation of the figures then finds the same peaks. `None` for a short run.
+pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
+    let n = tr.len();
+    if n <= PLOT_SAMPLES {
+        return None;
+    }
+    let buckets = PLOT_SAMPLES / 4;
+    let series: [&[f64]; 5] = [
+        &tr.reference,
+        &tr.position,
+        &tr.speed,
+        &tr.torque_ref,
+        &tr.friction,
+    ];
+    let mut keep = Vec::with_capacity(4 * PLOT_SAMPLES);
+    let mut pick = |lo: usize, hi: usize, series: &[&[f64]]| {
+        if hi <= lo {
+            return;
+        }
+        let per = (hi - lo).div_ceil(buckets).max(1);
+        let mut a = lo;
+        while a < hi {
+            let b = (a + per).min(hi);
+            keep.push(a);
+            for v in series {
+                let (mut kmin, mut kmax) = (a, a);
+                for k in a..b {
+                    if v[k] < v[kmin] {
+                        kmin = k;
+                    }
+                    if v[k] > v[kmax] {
+                        kmax = k;
+                    }
+                }
+                keep.push(kmin);
+                keep.push(kmax);
+            }
+            a = b;
+        }
+    };
+    pick(0, n, &series);
+    let (z0, z1, _) = zoom_of(sc, tr);
+    let lo = tr.t.partition_point(|&t| t < z0);
+    let hi = tr.t.partition_point(|&t| t <= z1);
+    pick(lo, hi, &[&tr.speed]);
+    keep.push(n - 1);
+    keep.sort_unstable();
+    keep.dedup();
+    let col = |v: &[f64]| keep.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+    let nc = tr.channel_names.len();
+    Some(Trace {
+        sample_time: tr.sample_time,
+        t: col(&tr.t),
+        reference: col(&tr.reference),
+        position: col(&tr.position),
+        position_measured: col(&tr.position_measured),
+        speed: col(&tr.speed),
+        speed_measured: col(&tr.speed_measured),
+        torque_ref: col(&tr.torque_ref),
+        torque: col(&tr.torque),
+        friction: col(&tr.friction),
+        load: col(&tr.load),
+        cogging: col(&tr.cogging),
+        mode: keep.iter().map(|&k| tr.mode[k]).collect(),
+        channel_names: tr.channel_names.clone(),
+        channels: keep
+            .iter()
+            .flat_map(|&k| {
+                tr.channels
+                    .get(k * nc..(k + 1) * nc)
+                    .unwrap_or(&[])
+                    .iter()
+                    .copied()
+            })
+            .collect(),
+        steps: tr.steps,
+        rejected_steps: tr.rejected_steps,
+    })
 }
 
 /// The figure of one scenario (all structures overlaid), as an SVG document.
@@ -329,5 +421,71 @@ mod tests {
         assert!(d.windows(2).all(|w| w[0].0 < w[1].0));
         let max = d.iter().fold(f64::NEG_INFINITY, |m, p| m.max(p.1));
         assert_eq!(max, v[5000]);
+    }
+
+    /// The reduced trace keeps, in every bucket of the run, each plotted signal's minimum and
+    /// maximum and the bucket's first sample: what the figures' min/max decimation draws.
+    #[test]
+    fn reduce_keeps_every_buckets_extremes() {
+        let sc = stiction_workbench::scenario::default_step(0.01);
+        let n = 3 * PLOT_SAMPLES + 17;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 1e-3).collect();
+        // Deterministic, irregular signals (a chirp plus a sawtooth).
+        let sig = |a: f64, b: f64| -> Vec<f64> {
+            t.iter()
+                .map(|&x| (a * x * x).sin() + ((b * x) % 1.0) - 0.5)
+                .collect()
+        };
+        let tr = Trace {
+            sample_time: 1e-3,
+            reference: vec![0.01; n],
+            position: sig(0.3, 7.0),
+            position_measured: sig(0.3, 7.0),
+            speed: sig(1.1, 3.0),
+            speed_measured: sig(1.1, 3.0),
+            torque_ref: sig(2.3, 5.0),
+            torque: sig(2.3, 5.0),
+            friction: sig(0.7, 11.0),
+            load: vec![0.0; n],
+            cogging: vec![0.0; n],
+            mode: vec![stiction_sim::FrictionMode::Free; n],
+            channel_names: vec![],
+            channels: vec![],
+            t,
+            steps: 0,
+            rejected_steps: 0,
+        };
+        let r = reduce(&sc, &tr).unwrap();
+        assert!(r.len() < n / 2 && r.len() > PLOT_SAMPLES / 4);
+        assert_eq!(r.t.last(), tr.t.last());
+        let per = n.div_ceil(PLOT_SAMPLES / 4);
+        for (full, small) in [
+            (&tr.position, &r.position),
+            (&tr.speed, &r.speed),
+            (&tr.torque_ref, &r.torque_ref),
+            (&tr.friction, &r.friction),
+        ] {
+            for a in (0..n).step_by(per) {
+                let b = (a + per).min(n);
+                let (t0, t1) = (tr.t[a], tr.t[b - 1]);
+                let extremes = |v: &[f64]| {
+                    v.iter()
+                        .fold((f64::MAX, f64::MIN), |(lo, hi), y| (lo.min(*y), hi.max(*y)))
+                };
+                let (i0, i1) = (
+                    r.t.partition_point(|x| *x < t0),
+                    r.t.partition_point(|x| *x <= t1),
+                );
+                assert_eq!(
+                    extremes(&full[a..b]),
+                    extremes(&small[i0..i1]),
+                    "bucket at {t0}"
+                );
+            }
+        }
+        // A short run is not reduced.
+        let mut short = tr.clone();
+        short.t.truncate(PLOT_SAMPLES);
+        assert!(reduce(&sc, &short).is_none());
     }
 }

@@ -6,10 +6,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use stiction_workbench::{Failure, Scenario, ScenarioResult, run_all_with_progress};
+use stiction_workbench::{Failure, Finish, Scenario, ScenarioResult, run_all_with as run};
 
-/// [`stiction_workbench::run_all`] with the progress bar.
-pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure> {
+/// [`stiction_workbench::run_all_with`] with the progress bar.
+pub fn run_all_with(
+    scenarios: Vec<Scenario>,
+    finish: &Finish<'_>,
+) -> Result<Vec<ScenarioResult>, Failure> {
     let total: usize = scenarios.iter().map(|s| s.structures.len()).sum();
     let pb = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
     if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
@@ -22,13 +25,14 @@ pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure>
         .map_or(Duration::from_secs(1), Duration::from_millis);
     let shown = AtomicBool::new(false);
     let start = Instant::now();
-    let r = run_all_with_progress(scenarios, &|_, _| {
+    let progress = |_: usize, _: usize| {
         if tty && !shown.load(Ordering::Relaxed) && start.elapsed() >= delay {
             shown.store(true, Ordering::Relaxed);
             pb.set_draw_target(ProgressDrawTarget::stderr());
         }
         pb.inc(1);
-    });
+    };
+    let r = run(scenarios, &progress, finish);
     pb.finish_and_clear();
     r
 }

@@ -1332,3 +1332,29 @@ fn bad_controller_and_unit_keys_exit_2_and_write_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// A run longer than the figures need: the CSV is streamed whole (every sample), the figure is
+/// drawn from the reduced trace, and the metrics are those of the full run (60 s of a 0.5 Hz sine:
+/// 59 reversals).
+#[test]
+fn long_run_streams_every_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "long.toml",
+        "name = \"long\"\nduration = 60\n[reference]\nmode = \"speed\"\nshape = \"sine\"\n\
+         amplitude = 0.02\nfrequency = 0.5\n[[structure]]\nname = \"A\"\nkind = \"standard\"\n",
+    );
+    let out = dir.path().join("out");
+    let text = stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    assert!(text.contains("wrote 3 files"), "{text}");
+    let csv = std::fs::read_to_string(out.join("a.csv")).unwrap();
+    // Samples k = 0..=60000 plus the header.
+    assert_eq!(csv.lines().count(), 60_002);
+    assert!(csv.lines().last().unwrap().starts_with("60,"));
+    let svg = std::fs::read_to_string(out.join("long.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.len() > 10_000);
+    let m: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["structures"][0]["metrics"]["reversals"], 59);
+}
