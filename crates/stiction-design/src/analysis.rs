@@ -90,7 +90,13 @@ pub fn continuous_step(
         m[(order - 1, j)] = -b[j] / lead;
     }
     m[(order - 1, order)] = 1.0; // input column
-    let e = (m * (h / te)).exp();
+    let e = crate::linalg::expm(&(m * (h / te)));
+    if e.iter().any(|v| !v.is_finite()) {
+        return Err(DesignError::Overflow {
+            what: "the transition matrix of the continuous step (companion form)",
+            largest: e.iter().fold(0.0, |a, v| a.max(v.abs())),
+        });
+    }
     let phi = e.view((0, 0), (order, order)).into_owned();
     let gam = e.view((0, order), (order, 1)).into_owned();
     let mut x = DVector::<f64>::zeros(order);

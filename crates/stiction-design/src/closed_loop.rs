@@ -8,7 +8,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use stiction_control::{Cascade, CascadeInput, CascadeState};
 
 use crate::error::DesignError;
-use crate::linalg::{discrete_damping, discrete_lyapunov, eigenvalues};
+use crate::linalg::{discrete_damping, discrete_lyapunov, eigenvalues_of};
 use crate::optimum::LoopMode;
 use crate::plant::Drive;
 
@@ -177,6 +177,13 @@ impl ClosedLoop {
         let n = np + nc;
         let ny = np + 2;
         let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
+        if x0.iter().chain(&y0).any(|v| !v.is_finite()) {
+            // 0 * inf in the plant or the controller coefficients.
+            return Err(DesignError::Overflow {
+                what: "the plant and controller step at rest",
+                largest: f64::INFINITY,
+            });
+        }
         if x0.iter().chain(&y0).any(|v| *v != 0.0) {
             return Err(DesignError::Numerical(
                 "controller step is not linear (offset at zero)",
@@ -201,7 +208,10 @@ impl ClosedLoop {
             d.set_column(j, &DVector::from_vec(y));
         }
         if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
-            return Err(DesignError::Numerical("non-finite closed-loop matrix"));
+            return Err(DesignError::Overflow {
+                what: "the closed-loop matrix A or B",
+                largest: a.iter().chain(b.iter()).fold(0.0, |m, v| m.max(v.abs())),
+            });
         }
         let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
         if np == 3 {
@@ -260,7 +270,7 @@ impl ClosedLoop {
 
     /// Poles (eigenvalues of `A`) by balanced real Schur, sorted by decreasing `|z|`.
     pub fn poles(&self) -> Result<Vec<Complex<f64>>, DesignError> {
-        eigenvalues(&self.a)
+        eigenvalues_of("the closed-loop matrix A", &self.a)
     }
 
     /// Simulates `n` samples from `x0` with the input sequence `u(k)`; returns the outputs `y[k]`.

@@ -110,7 +110,7 @@ pub fn observer(
     m[(1, 3)] = -1.0 / tm;
     m[(2, 2)] = -1.0 / tei;
     m[(2, 4)] = 1.0 / tei;
-    let e = (m * t).exp();
+    let e = crate::linalg::expm(&(m * t));
     let phi: Matrix4<f64> = e.fixed_view::<4, 4>(0, 0).into_owned();
     let gamma: Vector4<f64> = e.fixed_view::<4, 1>(0, 4).into_owned();
     let c = RowVector4::new(1.0, 0.0, 0.0, 0.0);

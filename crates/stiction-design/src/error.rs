@@ -12,7 +12,7 @@ pub enum DesignError {
         value: f64,
     },
     /// A time constant, gain or ratio that must be strictly positive is not.
-    #[error("`{field}` must be > 0 (got {value})")]
+    #[error("`{field}` must be > 0 (got {})", Shown(*.value, None))]
     NotPositive {
         /// Field name as in the API.
         field: &'static str,
@@ -20,7 +20,7 @@ pub enum DesignError {
         value: f64,
     },
     /// A parameter is outside its admissible range; `constraint` says which.
-    #[error("`{field}` = {value} is out of range: {constraint}")]
+    #[error("`{field}` = {} is out of range: {constraint}", Shown(*.value, None))]
     OutOfRange {
         /// Field name as in the API.
         field: &'static str,
@@ -31,8 +31,9 @@ pub enum DesignError {
     },
     /// Structure B with a free `te` larger than the `km = 0` value would need `km < 0`.
     #[error(
-        "`te` = {te} gives `km` = {km} < 0: with acceleration feedback `te` must be <= {te_max} \
-         (the km = 0 value TS/(D3 D2) or TS/(D4 D3 D2))"
+        "`te` = {} gives `km` = {} < 0: with acceleration feedback `te` must be <= {} \
+         (the km = 0 value TS/(D3 D2) or TS/(D4 D3 D2))",
+        Shown(*.te, None), Shown(*.km, None), Shown(*.te_max, None)
     )]
     NegativeKm {
         /// The `te` given (s).
@@ -52,7 +53,8 @@ pub enum DesignError {
     },
     /// The exact sampled-data loop has a pole on or outside the unit circle.
     #[error(
-        "exact discrete loop of {structure} is unstable: largest |z| = {max_pole_magnitude:.6}"
+        "exact discrete loop of {structure} is unstable: largest |z| = {}",
+        Shown(*.max_pole_magnitude, Some(6))
     )]
     Unstable {
         /// Structure name (`A`, `B/<estimator>`, `C`).
@@ -63,7 +65,8 @@ pub enum DesignError {
     /// The exact sampled-data loop is stable but its least damped significant pole is below the limit.
     #[error(
         "exact discrete loop of {structure} is poorly damped: damping {damping:.4} < {limit} \
-         (pole |z| = {pole_magnitude:.6})"
+         (pole |z| = {})",
+        Shown(*.pole_magnitude, Some(6))
     )]
     PoorlyDamped {
         /// Structure name (`A`, `B/<estimator>`, `C`).
@@ -86,9 +89,48 @@ pub enum DesignError {
     /// The control crate refused the coefficients (should not happen for validated designs).
     #[error("stiction-control rejected the coefficients: {0}")]
     Control(#[from] stiction_control::Error),
-    /// A numerical step failed (singular matrix, non-convergent Schur iteration, ...).
+    /// A matrix of the design or analysis cannot be handled in double precision: an entry is not
+    /// finite, or its squared norm overflows (balancing, Schur and Lyapunov all square entries).
+    /// The inputs span too many orders of magnitude (a gain or time constant far outside any
+    /// drive).
+    #[error(
+        "{what} is too large for double precision (largest |entry| {largest:e}: its squared norm \
+         is not finite); the drive constants or gains span too many orders of magnitude"
+    )]
+    Overflow {
+        /// The matrix (or polynomial) refused.
+        what: &'static str,
+        /// Its largest absolute entry (infinite or NaN when an entry is not finite).
+        largest: f64,
+    },
+    /// An iterative routine did not converge within its iteration cap.
+    #[error("{routine} did not converge within {iterations} iterations")]
+    IterationLimit {
+        /// The routine (balancing, Schur QR iteration, ...).
+        routine: &'static str,
+        /// The cap it reached.
+        iterations: usize,
+    },
+    /// A numerical step failed (singular matrix, ...).
     #[error("numerical failure: {0}")]
     Numerical(&'static str),
+}
+
+/// A number in a message: as is (or with `decimals`) when moderate, in exponent form when its
+/// magnitude is at least 1e6 or below 1e-4 (never a 300-digit expansion).
+pub(crate) struct Shown(pub f64, pub Option<usize>);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else if let Some(d) = self.1 {
+            write!(f, "{v:.d$}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
 }
 
 /// Checks `value` is finite and strictly positive.

@@ -1,26 +1,125 @@
-//! Eigenvalues by balanced real Schur, polynomial roots, discrete Lyapunov equation.
+//! Eigenvalues by balanced real Schur, polynomial roots, discrete Lyapunov equation, matrix
+//! exponential.
+//!
+//! Every routine answers in bounded time: a matrix whose entries or squared norms are not finite
+//! is refused before any iteration ([`DesignError::Overflow`], naming the matrix), and every
+//! iteration has a cap that ends in [`DesignError::IterationLimit`].
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Complex, DMatrix, DVector, DefaultAllocator, Dim, DimMin, DimMinimum, OMatrix};
 
 use crate::error::DesignError;
+
+/// Cap on the sweeps of the balancing (it converges in a handful for the loops of this crate).
+pub const MAX_BALANCING_SWEEPS: usize = 1_000;
+/// Cap on the total QR iterations of the real Schur form (a few per eigenvalue are typical).
+pub const MAX_SCHUR_ITERATIONS: usize = 100_000;
+
+/// Largest absolute entry (NaN if an entry is NaN).
+fn largest_entry<R: Dim, C: Dim>(m: &OMatrix<f64, R, C>) -> f64
+where
+    DefaultAllocator: Allocator<R, C>,
+{
+    m.iter().fold(0.0, |acc: f64, x| {
+        if x.is_nan() || acc.is_nan() {
+            f64::NAN
+        } else {
+            acc.max(x.abs())
+        }
+    })
+}
+
+/// `Ok` when every entry is finite and the squared Frobenius norm (a bound of every row's and
+/// column's squared norm) is finite; else [`DesignError::Overflow`] naming `what`.
+pub fn require_finite_norms(what: &'static str, m: &DMatrix<f64>) -> Result<(), DesignError> {
+    let largest = largest_entry(m);
+    if !largest.is_finite() || !m.norm_squared().is_finite() {
+        return Err(DesignError::Overflow { what, largest });
+    }
+    Ok(())
+}
+
+/// Parlett-Reinsch balancing in place (the algorithm of nalgebra's `balance_parlett_reinsch`, with
+/// the 2-norm and radix 2, so the scaling is exact), with capped sweeps and a refusal instead of an
+/// endless loop when a squared norm overflows. Power-of-two scalings keep the eigenvalues exact.
+fn balance(what: &'static str, m: &mut DMatrix<f64>) -> Result<(), DesignError> {
+    const RADIX: f64 = 2.0;
+    let n = m.nrows();
+    for _ in 0..MAX_BALANCING_SWEEPS {
+        let mut converged = true;
+        for i in 0..n {
+            let c2 = m.column(i).norm_squared();
+            let r2 = m.row(i).norm_squared();
+            let s = c2 + r2;
+            if !s.is_finite() {
+                return Err(DesignError::Overflow {
+                    what,
+                    largest: largest_entry(m),
+                });
+            }
+            let (mut c, mut r) = (c2.sqrt(), r2.sqrt());
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            // Both loops end: c and r are finite and non-zero, each pass moves c/r by 4 (at most
+            // about 1100 passes across the whole exponent range).
+            while c < r / RADIX {
+                c *= RADIX;
+                r /= RADIX;
+                f *= RADIX;
+            }
+            while c >= r * RADIX {
+                c /= RADIX;
+                r *= RADIX;
+                f /= RADIX;
+            }
+            if c * c + r * r < 0.95 * s {
+                converged = false;
+                m.column_mut(i).scale_mut(f);
+                m.row_mut(i).unscale_mut(f);
+            }
+        }
+        if converged {
+            return Ok(());
+        }
+    }
+    Err(DesignError::IterationLimit {
+        routine: "matrix balancing",
+        iterations: MAX_BALANCING_SWEEPS,
+    })
+}
 
 /// Eigenvalues of a real square matrix: Parlett-Reinsch balancing, then the real Schur form
 /// (`Schur::try_new`) and its 1x1 / 2x2 diagonal blocks (`complex_eigenvalues`), so complex pairs are
 /// returned, never dropped. Sorted by decreasing magnitude (ties: by imaginary part, descending).
+///
+/// Refused: entries or squared norms not finite ([`DesignError::Overflow`]); no convergence within
+/// the caps ([`DesignError::IterationLimit`]).
 pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, DesignError> {
+    eigenvalues_of("the matrix", m)
+}
+
+/// [`eigenvalues`], naming the matrix (`what`) in the errors.
+pub fn eigenvalues_of(
+    what: &'static str,
+    m: &DMatrix<f64>,
+) -> Result<Vec<Complex<f64>>, DesignError> {
     if m.nrows() != m.ncols() {
         return Err(DesignError::Numerical("eigenvalues of a non-square matrix"));
     }
     if m.nrows() == 0 {
         return Ok(Vec::new());
     }
-    if m.iter().any(|x| !x.is_finite()) {
-        return Err(DesignError::Numerical("non-finite matrix entry"));
-    }
+    require_finite_norms(what, m)?;
     let mut b = m.clone();
-    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
-    let schur = nalgebra::linalg::Schur::try_new(b, 1e-15, 100_000)
-        .ok_or(DesignError::Numerical("Schur iteration did not converge"))?;
+    balance(what, &mut b)?;
+    let schur = nalgebra::linalg::Schur::try_new(b, 1e-15, MAX_SCHUR_ITERATIONS).ok_or(
+        DesignError::IterationLimit {
+            routine: "real Schur (QR) iteration",
+            iterations: MAX_SCHUR_ITERATIONS,
+        },
+    )?;
     let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
     Ok(ev)
@@ -41,6 +140,12 @@ pub fn roots(c: &[f64]) -> Result<Vec<Complex<f64>>, DesignError> {
             "polynomial with zero leading coefficient",
         ));
     }
+    if c.iter().any(|x| !x.is_finite()) {
+        return Err(DesignError::Overflow {
+            what: "a polynomial coefficient",
+            largest: c.iter().fold(0.0, |a, x| a.max(x.abs())),
+        });
+    }
     let mut m = DMatrix::zeros(n, n);
     for j in 0..n {
         m[(0, j)] = -c[n - 1 - j] / lead;
@@ -48,7 +153,7 @@ pub fn roots(c: &[f64]) -> Result<Vec<Complex<f64>>, DesignError> {
     for i in 1..n {
         m[(i, i - 1)] = 1.0;
     }
-    eigenvalues(&m)
+    eigenvalues_of("the companion matrix of the polynomial", &m)
 }
 
 /// Coefficients (ascending) of the monic real polynomial with the given roots (complex roots must
@@ -70,7 +175,12 @@ pub fn poly_from_roots(r: &[Complex<f64>]) -> Vec<f64> {
 /// Solution `X` of the discrete Lyapunov equation `X = A^T X A + Q` (the observability Gramian for
 /// `Q = C^T C`), by the Kronecker form `(I - A^T (x) A^T) vec X = vec Q` and an LU solve. Requires all
 /// eigenvalues of `A` inside the unit circle.
+///
+/// Refused: `A` or `Q` with entries or squared norms that are not finite (the Kronecker form
+/// multiplies entries of `A` pairwise), or a solution that is not finite.
 pub fn discrete_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, DesignError> {
+    require_finite_norms("the loop matrix A of the Lyapunov equation", a)?;
+    require_finite_norms("the weight Q of the Lyapunov equation", q)?;
     let n = a.nrows();
     let at = a.transpose();
     let k = at.kronecker(&at);
@@ -80,6 +190,12 @@ pub fn discrete_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f
         "singular Lyapunov equation (pole on the unit circle)",
     ))?;
     let x = DMatrix::from_column_slice(n, n, x.as_slice());
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(DesignError::Overflow {
+            what: "the solution of the Lyapunov equation (observability Gramian)",
+            largest: largest_entry(&x),
+        });
+    }
     // Symmetrize the round-off.
     Ok((&x + x.transpose()) * 0.5)
 }
@@ -96,4 +212,55 @@ pub fn discrete_damping(z: Complex<f64>, t: f64) -> f64 {
         return 0.0;
     }
     -s.re / s.norm()
+}
+
+/// Above this 1-norm the matrix is scaled down by a power of two before nalgebra's exponential
+/// (whose estimate of `|A|^27` must stay finite) and the result squared back; below it nalgebra's
+/// scaling and squaring is used as is.
+const EXPM_DIRECT_NORM: f64 = (1u64 << 30) as f64;
+
+/// Matrix exponential `e^M` in bounded time: nalgebra's Pade scaling and squaring for a moderate
+/// norm; for a larger one, first a scaling by `2^-k` to a 1-norm <= 1 and `k` squarings after
+/// (`k` <= about 1100 for any finite matrix: nalgebra's own count of squarings is unbounded for
+/// non-finite norm estimates). A matrix with a non-finite entry gives all NaN (callers check the
+/// result), and so may an overflowing result.
+pub fn expm<D>(m: &OMatrix<f64, D, D>) -> OMatrix<f64, D, D>
+where
+    D: DimMin<D, Output = D>,
+    DefaultAllocator: Allocator<D, D> + Allocator<DimMinimum<D, D>> + Allocator<D>,
+{
+    if m.iter().any(|x| !x.is_finite()) {
+        return m.map(|_| f64::NAN);
+    }
+    if norm1(m) <= EXPM_DIRECT_NORM {
+        return m.exp();
+    }
+    // Scale by the largest entry first (a column sum may overflow), then to a 1-norm <= 1.
+    let k1 = largest_entry(m).log2().ceil() as i32;
+    let m1 = scaled(m.clone(), k1);
+    let k2 = norm1(&m1).log2().ceil().max(0.0) as i32;
+    let mut x = scaled(m1, k2).exp();
+    for _ in 0..(k1 + k2).max(0) {
+        x = &x * &x;
+    }
+    x
+}
+
+/// The 1-norm (largest column sum of absolute values).
+fn norm1<D: Dim>(m: &OMatrix<f64, D, D>) -> f64
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    m.column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// `m 2^-k` for `0 <= k <= 1100`, in two exact power-of-two steps (no factor is subnormal).
+fn scaled<D: Dim>(m: OMatrix<f64, D, D>, k: i32) -> OMatrix<f64, D, D>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let half = k / 2;
+    m * 2f64.powi(-half) * 2f64.powi(half - k)
 }

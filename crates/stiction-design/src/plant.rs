@@ -80,7 +80,7 @@ impl Drive {
         let mut m = SMatrix::<f64, 5, 5>::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(a * h));
         m.fixed_view_mut::<3, 2>(0, 3).copy_from(&(b * h));
-        let e = m.exp();
+        let e = crate::linalg::expm(&m);
         ZohPlant {
             phi: e.fixed_view::<3, 3>(0, 0).into_owned(),
             gamma_torque: e.fixed_view::<3, 1>(0, 3).into_owned(),
