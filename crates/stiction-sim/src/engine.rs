@@ -58,6 +58,32 @@ pub struct Noise {
     pub seed: u64,
 }
 
+/// Default integration work allowed per sample of a run (see [`WorkBudget::max_steps`]): the
+/// project's runs take 1 to 15 steps per sample (benches), so this only stops runaway runs.
+pub const DEFAULT_STEPS_PER_SAMPLE: u64 = 2000;
+
+/// Bounds on the work of one run, so that every accepted input answers in bounded time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WorkBudget {
+    /// Most integration work units of one run: every step attempt (accepted or rejected,
+    /// DOPRI5 or RODAS4), every event-search evaluation, every stick phase or closed-form slip
+    /// piece counts one ([`crate::Hybrid::work`]). `None` (default): [`DEFAULT_STEPS_PER_SAMPLE`]
+    /// times the number of samples. Exceeded: [`SimError::StepBudget`], naming the likely cause.
+    pub max_steps: Option<u64>,
+    /// Wall-clock instant after which the run stops with [`SimError::Deadline`] (for a server):
+    /// compared with the clock at the first work unit and then every
+    /// [`crate::DEADLINE_CHECK_INTERVAL`] units. Default none.
+    pub deadline: Option<std::time::Instant>,
+}
+
+impl WorkBudget {
+    /// The step limit of a run of `samples` samples.
+    pub fn limit(&self, samples: usize) -> u64 {
+        self.max_steps
+            .unwrap_or_else(|| DEFAULT_STEPS_PER_SAMPLE.saturating_mul(samples as u64))
+    }
+}
+
 /// Engine settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EngineConfig {
@@ -73,6 +99,9 @@ pub struct EngineConfig {
     pub noise: Option<Noise>,
     /// Initial plant state. Default: at rest, zero.
     pub initial: InitialState,
+    /// Work bound and deadline of a run. Default: [`DEFAULT_STEPS_PER_SAMPLE`] per sample, no
+    /// deadline.
+    pub budget: WorkBudget,
 }
 
 impl Default for EngineConfig {
@@ -84,6 +113,7 @@ impl Default for EngineConfig {
             encoder_quantum: None,
             noise: None,
             initial: InitialState::default(),
+            budget: WorkBudget::default(),
         }
     }
 }
@@ -98,6 +128,9 @@ impl EngineConfig {
         }
         if let Some(n) = self.noise {
             crate::error::non_negative("engine.noise.std_dev", n.std_dev)?;
+        }
+        if self.budget.max_steps == Some(0) {
+            return Err(ParamError::new("engine.budget.max_steps", ">= 1", 0.0));
         }
         self.initial.validate()?;
         Ok(())
@@ -146,6 +179,11 @@ pub struct Trace {
     pub steps: u64,
     /// Rejected integration steps in the run (diagnostics).
     pub rejected_steps: u64,
+    /// Accepted slip steps with the current loop taken exactly (the stiff path of
+    /// [`crate::SlipIntegrator`]; diagnostics, included in `steps`).
+    pub stiff_slip_steps: u64,
+    /// Work units of the run as counted by the budget ([`WorkBudget::max_steps`]).
+    pub work: u64,
 }
 
 impl Trace {
@@ -184,6 +222,8 @@ impl Trace {
             channels: vec![0.0; n * names.len()],
             steps: 0,
             rejected_steps: 0,
+            stiff_slip_steps: 0,
+            work: 0,
         }
     }
 }
@@ -226,7 +266,9 @@ impl<F: Friction> Engine<F> {
     /// `n = ceil(duration / T)` (a duration within 1e-9 T of a multiple of T counts as that multiple).
     /// At most [`MAX_SAMPLES`] samples (`duration <= (MAX_SAMPLES - 1) T`), else a [`ParamError`]
     /// naming `run.duration`. Stops with an error naming the time if an output or a state becomes
-    /// non-finite; nothing non-finite is recorded.
+    /// non-finite; nothing non-finite is recorded. Bounded work: more integration work than
+    /// [`EngineConfig::budget`] allows ends in [`SimError::StepBudget`] (naming the likely
+    /// cause), a passed deadline in [`SimError::Deadline`].
     pub fn run<C: Controller + ?Sized>(
         &self,
         controller: &mut C,
@@ -252,6 +294,7 @@ impl<F: Friction> Engine<F> {
         let nc = names.len();
         let mut trace = Trace::with_capacity(n + 1, &names, dt);
         let mut hybrid = Hybrid::new(&self.plant, &self.friction, self.config.integrator)?;
+        hybrid.set_budget(self.config.budget.limit(n + 1), self.config.budget.deadline);
         let mut state = hybrid.initial_state(&self.config.initial, 0.0);
         let mut rng = ChaCha8Rng::seed_from_u64(self.config.noise.map_or(0, |n| n.seed));
         let normal = match self.config.noise {
@@ -358,6 +401,8 @@ impl<F: Friction> Engine<F> {
         }
         trace.steps = hybrid.steps;
         trace.rejected_steps = hybrid.rejected;
+        trace.stiff_slip_steps = hybrid.stiff_slip_steps;
+        trace.work = hybrid.work();
         Ok(trace)
     }
 }

@@ -24,6 +24,18 @@ pub trait Friction {
     /// Slip friction on the branch `direction` (`+1.0` forward, `-1.0` backward) at speed `w`.
     /// Must be smooth in `w` around 0 on each branch.
     fn slip(&self, w: f64, direction: f64) -> f64;
+    /// `d mf / dw` on the branch `direction` at speed `w` (the slip Jacobian of the stiff
+    /// integrator). Default: a central difference of [`Friction::slip`].
+    fn slip_slope(&self, w: f64, direction: f64) -> f64 {
+        let h = 1e-7 * w.abs().max(1e-6);
+        (self.slip(w + h, direction) - self.slip(w - h, direction)) / (2.0 * h)
+    }
+    /// An upper bound of `|d mf / dw|` over every speed and branch (`f64::INFINITY` if unknown or
+    /// unbounded): the integrator evaluates [`Friction::slip_slope`] for its stiffness test only
+    /// where this bound could make the slip stiff. Default: infinity.
+    fn slip_slope_bound(&self) -> f64 {
+        f64::INFINITY
+    }
     /// Steady-state sliding friction against speed (`0` at `w = 0`): the friction curve.
     fn steady_state(&self, w: f64) -> f64 {
         if w == 0.0 {
@@ -57,6 +69,12 @@ impl Friction for NoFriction {
     }
     #[inline]
     fn slip(&self, _w: f64, _direction: f64) -> f64 {
+        0.0
+    }
+    fn slip_slope(&self, _w: f64, _direction: f64) -> f64 {
+        0.0
+    }
+    fn slip_slope_bound(&self) -> f64 {
         0.0
     }
     fn affine_slip(&self) -> Option<(f64, f64)> {
@@ -97,6 +115,12 @@ impl Friction for CoulombViscous {
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.coulomb + self.viscous * w
+    }
+    fn slip_slope(&self, _w: f64, _direction: f64) -> f64 {
+        self.viscous
+    }
+    fn slip_slope_bound(&self) -> f64 {
+        self.viscous
     }
     fn affine_slip(&self) -> Option<(f64, f64)> {
         Some((self.coulomb, self.viscous))
@@ -160,6 +184,12 @@ impl Friction for Karnopp {
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.coulomb + self.viscous * w
+    }
+    fn slip_slope(&self, _w: f64, _direction: f64) -> f64 {
+        self.viscous
+    }
+    fn slip_slope_bound(&self) -> f64 {
+        self.viscous
     }
     fn affine_slip(&self) -> Option<(f64, f64)> {
         Some((self.coulomb, self.viscous))
@@ -248,6 +278,20 @@ impl Stribeck {
         )
     }
 
+    /// `sup over w of |d/dw exp(-(|w|/wS)^d)|`: `d x^(d-1) exp(-x^d) / wS` is largest at
+    /// `x^d = (d - 1)/d` for `d > 1`, equals `1/wS` at `w = 0` for `d = 1`, and is unbounded at
+    /// `w = 0` for `d < 1`.
+    fn hump_slope_bound(&self) -> f64 {
+        let d = self.exponent;
+        if d < 1.0 {
+            return f64::INFINITY;
+        }
+        let q = (d - 1.0) / d; // x^d at the maximum
+        let x = q.powf(1.0 / d);
+        let x_d1 = if d == 1.0 { 1.0 } else { x.powf(d - 1.0) };
+        d * x_d1 * (-q).exp() / self.stribeck_speed
+    }
+
     fn validate_named(&self, names: [&'static str; 5]) -> Result<(), ParamError> {
         check_levels(names[0], names[1], self.breakaway, self.coulomb)?;
         non_negative(names[2], self.viscous)?;
@@ -273,6 +317,13 @@ impl Friction for Stribeck {
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.level(w) + self.viscous * w
+    }
+    #[inline]
+    fn slip_slope(&self, w: f64, direction: f64) -> f64 {
+        direction * self.level_derivative(w) + self.viscous
+    }
+    fn slip_slope_bound(&self) -> f64 {
+        self.viscous + (self.breakaway - self.coulomb) * self.hump_slope_bound()
     }
 }
 
@@ -354,6 +405,12 @@ impl Friction for LuGre {
     fn slip(&self, w: f64, direction: f64) -> f64 {
         direction * self.curve.level(w) + self.sigma2 * w
     }
+    fn slip_slope(&self, w: f64, direction: f64) -> f64 {
+        direction * self.curve.level_derivative(w) + self.sigma2
+    }
+    fn slip_slope_bound(&self) -> f64 {
+        self.sigma2 + (self.curve.breakaway - self.curve.coulomb) * self.curve.hump_slope_bound()
+    }
     fn lugre(&self) -> Option<&LuGre> {
         Some(self)
     }
@@ -406,6 +463,13 @@ impl Friction for FrictionModel {
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
         dispatch!(self, f => f.slip(w, direction))
+    }
+    #[inline]
+    fn slip_slope(&self, w: f64, direction: f64) -> f64 {
+        dispatch!(self, f => f.slip_slope(w, direction))
+    }
+    fn slip_slope_bound(&self) -> f64 {
+        dispatch!(self, f => f.slip_slope_bound())
     }
     fn lugre(&self) -> Option<&LuGre> {
         match self {
@@ -463,6 +527,60 @@ mod tests {
                 assert!((fd - an).abs() <= 1e-5 * an.abs().max(1.0), "d={d} w={w}");
             }
         }
+    }
+
+    #[test]
+    fn slip_slopes_match_finite_differences_and_stay_below_their_bounds() {
+        let models = [
+            FrictionModel::None,
+            FrictionModel::CoulombViscous(CoulombViscous::default()),
+            FrictionModel::Karnopp(Karnopp::default()),
+            FrictionModel::Stribeck(Stribeck::default()),
+            FrictionModel::Stribeck(Stribeck {
+                exponent: 1.5,
+                ..Stribeck::default()
+            }),
+            FrictionModel::Stribeck(Stribeck {
+                exponent: 1.0,
+                ..Stribeck::default()
+            }),
+            FrictionModel::Stribeck(Stribeck {
+                exponent: 3.0,
+                ..Stribeck::default()
+            }),
+            FrictionModel::LuGre(LuGre::default()),
+        ];
+        for m in models {
+            let bound = m.slip_slope_bound();
+            let mut largest = 0.0f64;
+            for dir in [1.0, -1.0] {
+                for i in 0..4000 {
+                    // 1e-9 off zero: the central difference (h = 1e-10) stays on one side of the
+                    // kink of |w| (d = 1 has its largest slope at w = 0+).
+                    let w = dir * (i as f64 * 1e-6 + 1e-9);
+                    let h = 1e-10;
+                    let fd = (m.slip(w + h, dir) - m.slip(w - h, dir)) / (2.0 * h);
+                    let an = m.slip_slope(w, dir);
+                    assert!((fd - an).abs() <= 1e-4 * an.abs().max(1.0), "{m:?} w={w}");
+                    largest = largest.max(an.abs());
+                }
+            }
+            assert!(
+                largest <= bound * (1.0 + 1e-9),
+                "{m:?}: {largest} > {bound}"
+            );
+            // The grid (1e-6 = wS/1000, from 0+) comes within 0.1 % of the supremum.
+            assert!(
+                largest >= bound * 0.999,
+                "{m:?}: bound {bound} far above {largest}"
+            );
+        }
+        // d < 1: unbounded at w = 0.
+        let s = Stribeck {
+            exponent: 0.5,
+            ..Stribeck::default()
+        };
+        assert_eq!(s.slip_slope_bound(), f64::INFINITY);
     }
 
     #[test]

@@ -2,14 +2,17 @@
 //!
 //! Modes: [`FrictionMode::Stuck`] (speed exactly 0, position constant, `m1` follows its exact
 //! exponential), [`FrictionMode::Forward`] / [`FrictionMode::Backward`] (slip on one branch of the
-//! friction curve, Dormand-Prince 5(4) with error control), [`FrictionMode::Free`] (no friction
-//! model), [`FrictionMode::Dynamic`] (LuGre, Rosenbrock 4(3)). Every mode switch is located inside
+//! friction curve, Dormand-Prince 5(4) with error control; where the slip dynamics are stiff the
+//! current loop exactly and Dormand-Prince or RODAS4 on the mechanics), [`FrictionMode::Free`] (no friction model), [`FrictionMode::Dynamic`] (LuGre,
+//! Rosenbrock 4(3)). Every mode switch is located inside
 //! the step: breakaway by bisection on the analytic stick solution (or in closed form for a
 //! piecewise-constant load), the slip end `w = 0` by safeguarded Newton iteration on re-integrated
 //! steps, each to [`IntegratorConfig::event_tolerance`]. Integration also stops at every breakpoint
 //! of the load signal.
 
-use crate::error::{ParamError, SimError, positive};
+use std::time::Instant;
+
+use crate::error::{LikelyCause, ParamError, SimError, WorkKind, positive};
 use crate::friction::{Friction, LuGre};
 use crate::ode;
 use crate::plant::{InitialState, Plant};
@@ -78,6 +81,9 @@ pub struct IntegratorConfig {
     pub event_tolerance: f64,
     /// Maximum number of mode switches inside one call (one sampling interval), `>= 1`. Default 1000.
     pub max_events_per_sample: u32,
+    /// Integrator of the slip phases (static friction models). Default
+    /// [`SlipIntegrator::Auto`].
+    pub slip_integrator: SlipIntegrator,
 }
 
 impl Default for IntegratorConfig {
@@ -88,9 +94,51 @@ impl Default for IntegratorConfig {
             fixed_step: None,
             event_tolerance: 1e-12,
             max_events_per_sample: 1000,
+            slip_integrator: SlipIntegrator::Auto,
         }
     }
 }
+
+/// Which method integrates a slip phase that has no closed form.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SlipIntegrator {
+    /// Per step, by the rates of the slip dynamics against the interval length `T` (the sampling
+    /// time), with the limit `STIFF_SLIP_RATIO / T`:
+    /// - `|d mf/dw|/TM` above it (stiff friction, e.g. a tiny `TM`): the current loop exactly and
+    ///   RODAS4 on the mechanics (`w`, `a`);
+    /// - else `1/Tei` above it (a current loop much faster than the sampling): the current loop
+    ///   exactly and Dormand-Prince 5(4) on the mechanics;
+    /// - else Dormand-Prince 5(4) on `(m1, w, a)` (the project's drives: `T/Tei <= 4`).
+    #[default]
+    Auto,
+    /// Always Dormand-Prince 5(4) on `(m1, w, a)` (explicit: its steps shrink to about `Tei` when
+    /// the current loop is far faster than the sampling).
+    Explicit,
+    /// Always the current loop exactly and RODAS4 (L-stable, linearly implicit, order 4(3)) on
+    /// the mechanics.
+    Stiff,
+}
+
+/// The method of one slip step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SlipStep {
+    /// Dormand-Prince 5(4) on `(m1, w, a)`.
+    Explicit,
+    /// Current loop exact, Dormand-Prince 5(4) on the mechanics.
+    SplitExplicit,
+    /// Current loop exact, RODAS4 on the mechanics.
+    SplitImplicit,
+}
+
+/// The limit of [`SlipIntegrator::Auto`]: a rate (`1/Tei` or `|d mf/dw|/TM`) times the interval `T`
+/// above this makes a slip step stiff. Dormand-Prince on `(m1, w, a)` would then need more than
+/// `T rate / 3.3 = 3` steps per interval for stability alone. The project's drives have
+/// `T/Tei = 2` or `4` and a default Stribeck curve `T max|d mf/dw| / TM = 0.26` or `0.51`: they
+/// keep the explicit path.
+pub const STIFF_SLIP_RATIO: f64 = 10.0;
+
+/// How often (in work units, see [`Hybrid::work`]) a set deadline is compared with the clock.
+pub const DEADLINE_CHECK_INTERVAL: u64 = 1024;
 
 impl IntegratorConfig {
     /// Checks every parameter once.
@@ -128,6 +176,10 @@ pub struct Hybrid<'p, F: Friction> {
     inv_tei: f64,
     inv_tm: f64,
     inv_tb: f64,
+    /// `sup |d mf/dw| / TM` of the friction model (infinite if unknown).
+    slope_bound_over_tm: f64,
+    /// Length of the current `advance` interval (the sampling time in a run).
+    interval: f64,
     h: f64,
     events: u32,
     last_event: Option<(f64, FrictionMode)>,
@@ -135,6 +187,16 @@ pub struct Hybrid<'p, F: Friction> {
     pub steps: u64,
     /// Number of rejected integration steps so far (diagnostics).
     pub rejected: u64,
+    /// Accepted slip steps with the current loop taken exactly so far (diagnostics: the stiff
+    /// path of [`SlipIntegrator`]).
+    pub stiff_slip_steps: u64,
+    /// Work spent so far by kind (indexed by `WorkKind as usize`).
+    work: [u64; WorkKind::COUNT],
+    total_work: u64,
+    max_work: u64,
+    deadline: Option<Instant>,
+    /// Total work at which the budget and the deadline are checked next.
+    next_check: u64,
 }
 
 impl<'p, F: Friction> Hybrid<'p, F> {
@@ -168,12 +230,123 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             inv_tei: 1.0 / plant.tei,
             inv_tm: 1.0 / plant.tm,
             inv_tb: 1.0 / plant.tb,
+            slope_bound_over_tm: friction.slip_slope_bound() / plant.tm,
+            interval: 0.0,
             h: plant.tei * 0.1,
             events: 0,
             last_event: None,
             steps: 0,
             rejected: 0,
+            stiff_slip_steps: 0,
+            work: [0; WorkKind::COUNT],
+            total_work: 0,
+            max_work: u64::MAX,
+            deadline: None,
+            next_check: 0,
         })
+    }
+
+    /// Bounds the work of all later calls: at most `max_work` work units in total (see
+    /// [`Hybrid::work`]), else [`SimError::StepBudget`]; and, if set, the `deadline`, compared with
+    /// the clock every [`DEADLINE_CHECK_INTERVAL`] work units (and at the first one), else
+    /// [`SimError::Deadline`]. Default: unbounded, no deadline.
+    pub fn set_budget(&mut self, max_work: u64, deadline: Option<Instant>) {
+        self.max_work = max_work;
+        self.deadline = deadline;
+        self.next_check = self.total_work;
+    }
+
+    /// Work spent so far: every integration step attempt (accepted or rejected, DOPRI5 or
+    /// RODAS4), every evaluation of an event search (zero-speed location, dip search, breakaway
+    /// search) and every stick phase or closed-form slip piece counts one unit.
+    pub fn work(&self) -> u64 {
+        self.total_work
+    }
+
+    /// Work spent so far of one kind.
+    pub fn work_of(&self, kind: WorkKind) -> u64 {
+        self.work[kind as usize]
+    }
+
+    /// Adds `n` work units of `kind` and, when due, checks the budget and the deadline.
+    #[inline]
+    fn spend(&mut self, kind: WorkKind, n: u64, t: f64) -> Result<(), SimError> {
+        self.work[kind as usize] += n;
+        self.total_work = self.total_work.saturating_add(n);
+        if self.total_work >= self.next_check {
+            self.check_budget(t)?;
+        }
+        Ok(())
+    }
+
+    /// The likely cause of an exhausted budget whose work went mostly into `mostly`.
+    fn likely_cause(&self, mostly: WorkKind) -> LikelyCause {
+        let (tei, tm, sample_time) = (self.plant.tei, self.plant.tm, self.interval);
+        let fast = |rate: f64| rate * sample_time > STIFF_SLIP_RATIO;
+        let slip_rate = self.inv_tei.max(self.slope_bound_over_tm);
+        let cogging_rate = self.plant.cogging.as_ref().map_or(0.0, |c| {
+            (core::f64::consts::TAU * c.periods_per_unit * c.amplitude * self.inv_tm * self.inv_tb)
+                .abs()
+                .sqrt()
+        });
+        if mostly == WorkKind::Events {
+            LikelyCause::Chattering { sample_time }
+        } else if mostly == WorkKind::Slip && fast(slip_rate) {
+            LikelyCause::StiffSlip {
+                tei,
+                tm,
+                sample_time,
+            }
+        } else if fast(cogging_rate) {
+            LikelyCause::FastCogging {
+                periods_per_unit: self.plant.cogging.map_or(0.0, |c| c.periods_per_unit),
+                sample_time,
+            }
+        } else if let crate::Signal::Sine { frequency_hz, .. } = self.plant.load
+            && frequency_hz * sample_time > 1.0
+        {
+            LikelyCause::FastLoad {
+                frequency_hz,
+                sample_time,
+            }
+        } else {
+            LikelyCause::Unresolved {
+                tei,
+                tm,
+                sample_time,
+            }
+        }
+    }
+
+    #[cold]
+    fn check_budget(&mut self, t: f64) -> Result<(), SimError> {
+        if self.total_work > self.max_work {
+            let mostly = WorkKind::ALL
+                .into_iter()
+                .max_by_key(|k| self.work[*k as usize])
+                .unwrap_or(WorkKind::Slip);
+            return Err(SimError::StepBudget {
+                limit: self.max_work,
+                time: t,
+                mostly,
+                cause: self.likely_cause(mostly),
+            });
+        }
+        if let Some(d) = self.deadline
+            && Instant::now() >= d
+        {
+            return Err(SimError::Deadline {
+                time: t,
+                work: self.total_work,
+            });
+        }
+        let next = if self.deadline.is_some() {
+            self.total_work.saturating_add(DEADLINE_CHECK_INTERVAL)
+        } else {
+            u64::MAX
+        };
+        self.next_check = next.min(self.max_work.saturating_add(1));
+        Ok(())
     }
 
     /// The plant state for an initial condition: `Stuck` if the model can stick, `w = 0` and the net
@@ -233,6 +406,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         t1: f64,
     ) -> Result<(), SimError> {
         self.events = 0;
+        self.interval = t1 - t0;
         let mut t = t0;
         while t < t1 {
             // Stop at the load's next non-smooth instant inside the interval.
@@ -318,6 +492,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
 
     /// Stick phase on `[t, end]`: exact solution, breakaway located. Returns the time reached.
     fn stuck(&mut self, s: &mut PlantState, u: f64, t: f64, end: f64) -> Result<f64, SimError> {
+        self.spend(WorkKind::ClosedForm, 1, t)?;
         let ms = self.breakaway.unwrap_or(0.0);
         let m10 = s.m1;
         let c = m10 - u;
@@ -335,6 +510,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 return Ok(t);
             }
         }
+        let mut evals = 0u64; // evaluations of the breakaway search
         let breakaway = if self.load_constant {
             // m1 is monotone from m1_0 towards u: it leaves [L - mS, L + mS] through one level.
             let l = load.value(t) + cog;
@@ -350,6 +526,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                         tau = (tau + self.cfg.event_tolerance * 0.01).min(span);
                         k += 1;
                     }
+                    evals += k;
                     if excess(tau) > 0.0 { Some(tau) } else { None }
                 } else {
                     None
@@ -419,6 +596,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                         if mid <= lo || mid >= hi {
                             break;
                         }
+                        evals += 1;
                         if excess(mid) > 0.0 {
                             hi = mid;
                         } else {
@@ -431,8 +609,10 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 lo = cand;
                 e_lo = e_c;
             }
+            evals += n as u64 + u64::from(4096 - budget);
             found
         };
+        self.spend(WorkKind::Events, evals, t)?;
         match breakaway {
             Some(tau) => {
                 let tb = if tau >= span { end } else { t + tau };
@@ -489,6 +669,144 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         }
     }
 
+    /// The method of a slip step of the current interval from speed `w` (see [`SlipIntegrator`]).
+    #[inline]
+    fn slip_method(&self, w: f64, dir: f64) -> SlipStep {
+        let limit = STIFF_SLIP_RATIO / self.interval;
+        // The friction slope is evaluated only where its bound could make it stiff.
+        let stiff_friction = || {
+            self.slope_bound_over_tm > limit
+                && self.friction.slip_slope(w, dir).abs() * self.inv_tm > limit
+        };
+        match self.cfg.slip_integrator {
+            SlipIntegrator::Explicit => SlipStep::Explicit,
+            SlipIntegrator::Stiff => SlipStep::SplitImplicit,
+            SlipIntegrator::Auto => {
+                if stiff_friction() {
+                    SlipStep::SplitImplicit
+                } else if self.inv_tei > limit {
+                    SlipStep::SplitExplicit
+                } else {
+                    SlipStep::Explicit
+                }
+            }
+        }
+    }
+
+    /// One slip step of size `h` from `(t, y)` with `f0 = f(t, y)` (`StepOut::f` is `f` at the
+    /// end, the next step's `f0`; `StepOut::err` the local error estimate). `None` if the RODAS4
+    /// matrix is singular at this `h`.
+    ///
+    /// [`SlipStep::Explicit`]: Dormand-Prince 5(4) on `(m1, w, a)`. The split steps take the
+    /// current loop exactly, `m1 = u + d E`, `d = m1(t) - u`, `E = exp(-tau/Tei)`, and integrate
+    /// the mechanics in the variables `v = w - phi`, `b = a - psi` that remove its transient
+    /// exactly: `phi = (d Tei/TM)(1 - E)`, `psi = (d Tei/(TM TB))(tau - Tei (1 - E))`, so
+    ///
+    /// ```text
+    /// TM dv/dtau = u - mf(v + phi) - m2(t + tau) - m_cog(b + psi),   TB db/dtau = v
+    /// ```
+    ///
+    /// has no `1/Tei` rate (the current loop only shifts the friction's and cogging's arguments by
+    /// at most `|d| Tei/TM`), by Dormand-Prince 5(4) or RODAS4 (Jacobian at the step start).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn slip_step(
+        &self,
+        method: SlipStep,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+    ) -> Option<ode::StepOut<3>> {
+        if method == SlipStep::Explicit {
+            let mut rhs = |tt: f64, yy: &[f64; 3]| self.rhs_slip(tt, yy, u, dir);
+            return Some(ode::dopri5(&mut rhs, t, y, f0, h));
+        }
+        let (tei, inv_tei, inv_tm, inv_tb) =
+            (self.plant.tei, self.inv_tei, self.inv_tm, self.inv_tb);
+        let d = y[0] - u;
+        let k = d * tei * inv_tm; // phi(inf)
+        // (E, phi, psi) at tau
+        let transient = move |tau: f64| {
+            let om = -(-tau * inv_tei).exp_m1(); // 1 - E
+            (1.0 - om, k * om, k * inv_tb * (tau - tei * om))
+        };
+        let plant = self.plant;
+        let friction = self.friction;
+        // The mechanics in (v, b), tau from the step start.
+        let mut g = |tau: f64, z: &[f64; 2]| {
+            let (_, phi, psi) = transient(tau);
+            let mf = friction.slip(z[0] + phi, dir);
+            let m2 = plant.load.value(t + tau);
+            let cog = plant.cogging_torque(z[1] + psi);
+            [(u - mf - m2 - cog) * inv_tm, z[0] * inv_tb]
+        };
+        let z0 = [y[1], y[2]];
+        // dv/dtau at 0 = dw/dt - dphi/dtau(0) = dw/dt - d/TM; db/dtau = da/dt at 0 (psi'(0) = 0).
+        let g0 = [f0[1] - d * inv_tm, f0[2]];
+        let out = if method == SlipStep::SplitExplicit {
+            ode::dopri5(&mut g, 0.0, &z0, &g0, h)
+        } else {
+            // J = [[-p, -q], [1/TB, 0]], p = mf'(w)/TM, q = m_cog'(a)/TM; (c I - J) x = r by
+            // elimination of x1.
+            let p = friction.slip_slope(y[1], dir) * inv_tm;
+            let q = plant.cogging.as_ref().map_or(0.0, |c| c.slope(y[2])) * inv_tm;
+            let c = 1.0 / (ode::RODAS_GAMMA * h);
+            let ic = 1.0 / c;
+            let piv = 1.0 / (c + p + q * inv_tb * ic);
+            if !(piv.is_finite() && ic.is_finite()) {
+                return None;
+            }
+            let solve = |r: &mut [f64; 2]| {
+                let x0 = (r[0] - q * r[1] * ic) * piv;
+                *r = [x0, (r[1] + x0 * inv_tb) * ic];
+            };
+            // d/dtau of the mechanics at the step start: the load's rate, and the current loop's
+            // shift of the friction and cogging arguments by its secant over the step (its
+            // tangent d/TM at tau = 0 holds only while h << Tei; it settles within Tei).
+            let (_, phi_h, psi_h) = transient(h);
+            let dfdt = [
+                -(plant.load.derivative(t) + (p * phi_h + q * psi_h) * plant.tm / h) * inv_tm,
+                0.0,
+            ];
+            let mut o = ode::rodas4(&mut g, &solve, 0.0, &z0, &g0, &dfdt, h);
+            o.f = g(h, &o.y);
+            o
+        };
+        let (e, phi, psi) = transient(h);
+        Some(ode::StepOut {
+            y: [u + d * e, out.y[0] + phi, out.y[1] + psi],
+            f: [
+                -d * e * inv_tei,
+                out.f[0] + d * e * inv_tm,
+                out.f[1] + phi * inv_tb,
+            ],
+            err: [0.0, out.err[0], out.err[1]],
+        })
+    }
+
+    /// [`Hybrid::slip_step`] for the event searches: a singular RODAS4 matrix (at one exact `h`)
+    /// gives a NaN state, which ends the run with [`SimError::NonFinite`] instead of a panic.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn slip_eval(
+        &self,
+        method: SlipStep,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+    ) -> ([f64; 3], [f64; 3]) {
+        match self.slip_step(method, u, dir, t, y, f0, h) {
+            Some(out) => (out.y, out.f),
+            None => ([f64::NAN; 3], [f64::NAN; 3]),
+        }
+    }
+
     /// Slip (or frictionless) phase on `[t, end]` until `end` or until `w` reaches 0.
     fn slip(&mut self, s: &mut PlantState, u: f64, t0: f64, end: f64) -> Result<f64, SimError> {
         let dir = s.mode.direction();
@@ -496,12 +814,25 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut t = t0;
         let mut y = [s.m1, s.w, s.a];
         let mut f0 = self.rhs_slip(t, &y, u, dir);
+        let mut rejected_last = false;
         while t < end {
             let h = self.step_size(t, end);
             if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
-            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, &y, &f0, h);
+            let method = self.slip_method(y[1], dir);
+            let stiff = method != SlipStep::Explicit;
+            let kind = if stiff {
+                WorkKind::StiffSlip
+            } else {
+                WorkKind::Slip
+            };
+            self.spend(kind, 1, t)?;
+            let Some(out) = self.slip_step(method, u, dir, t, &y, &f0, h) else {
+                self.h = h * 0.5;
+                self.rejected += 1;
+                continue;
+            };
             let err = self.error_norm(&y, &out.y, &out.err);
             if self.cfg.fixed_step.is_none() {
                 if !err.is_finite() {
@@ -514,8 +845,16 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     }
                     continue;
                 }
-                // 0.9 err^(-1/5), clamped to [0.2, 5]; (0.9/5)^5 = 1.9e-4 saves the powf
-                let fac = if err < 1.9e-4 {
+                let fac = if method == SlipStep::SplitImplicit {
+                    // RODAS4: 0.9 err^(-1/4), no growth right after a rejection
+                    let fac = (0.9 / err.sqrt().sqrt()).clamp(0.2, 5.0);
+                    if err <= 1.0 && rejected_last {
+                        fac.min(1.0)
+                    } else {
+                        fac
+                    }
+                } else if err < 1.9e-4 {
+                    // 0.9 err^(-1/5), clamped to [0.2, 5]; (0.9/5)^5 = 1.9e-4 saves the powf
                     5.0
                 } else {
                     (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
@@ -523,28 +862,39 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);
                     self.rejected += 1;
+                    rejected_last = true;
                     continue;
                 }
+                rejected_last = false;
                 // Keep the step memory when this step was shortened by a stop.
                 self.h = next_h(self.h, h, fac);
             }
             self.steps += 1;
+            if stiff {
+                self.stiff_slip_steps += 1;
+            }
             if events {
                 // w = 0 at the step end, or (both ends on the branch) inside the step at an interior
                 // minimum of dir*w: the end signs alone miss a dip through 0 and back.
+                let mut evals = 0;
                 let hit = if out.y[1] * dir <= 0.0 {
                     Some((h, out.y))
                 } else if dir * f0[1] < 0.0 && dir * out.f[1] > 0.0 {
-                    self.dip_below_zero(u, dir, t, &y, &f0, h, out.y[1], out.f[1])
+                    self.dip_below_zero(
+                        method, u, dir, t, &y, &f0, h, out.y[1], out.f[1], &mut evals,
+                    )
                 } else {
                     None
                 };
                 if let Some((h_hit, y_hit)) = hit {
-                    let (tau, ye) = self.locate_zero_speed(u, dir, t, &y, &f0, h_hit, &y_hit);
+                    let (tau, ye) = self
+                        .locate_zero_speed(method, u, dir, t, &y, &f0, h_hit, &y_hit, &mut evals);
+                    self.spend(WorkKind::Events, evals, t)?;
                     let te = if tau >= h { t + h } else { t + tau };
                     self.zero_speed(s, te, ye[0], ye[2])?;
                     return Ok(te);
                 }
+                self.spend(WorkKind::Events, evals, t)?;
             }
             t = if h == end - t { end } else { t + h };
             y = out.y;
@@ -553,9 +903,6 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         s.m1 = y[0];
         s.w = y[1];
         s.a = y[2];
-        if dir == 0.0 || !events {
-            // no friction: keep the mode
-        }
         Ok(end)
     }
 
@@ -591,7 +938,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// not be.
     #[allow(clippy::too_many_arguments)]
     fn dip_below_zero(
-        &mut self,
+        &self,
+        method: SlipStep,
         u: f64,
         dir: f64,
         t: f64,
@@ -600,6 +948,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         h: f64,
         w1: f64,
         wdot1: f64,
+        evals: &mut u64,
     ) -> Option<(f64, [f64; 3])> {
         let (p0, p1) = (dir * y0[1], dir * w1);
         let (mut d_lo, mut d_hi) = (dir * f0[1], dir * wdot1);
@@ -632,12 +981,13 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             if !(tau > lo && tau < hi) {
                 tau = 0.5 * (lo + hi);
             }
-            let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, tau);
-            let phi = dir * out.y[1];
-            if phi <= 0.0 {
-                return Some((tau, out.y));
+            *evals += 1;
+            let (y_tau, f_tau) = self.slip_eval(method, u, dir, t, y0, f0, tau);
+            let phi = dir * y_tau[1];
+            if phi <= 0.0 || phi.is_nan() {
+                return Some((tau, y_tau));
             }
-            let d = dir * out.f[1];
+            let d = dir * f_tau[1];
             if d < 0.0 {
                 lo = tau;
                 d_lo = d;
@@ -666,7 +1016,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// to a bracket width of `event_tolerance`. Returns `tau` and the state there.
     #[allow(clippy::too_many_arguments)]
     fn locate_zero_speed(
-        &mut self,
+        &self,
+        method: SlipStep,
         u: f64,
         dir: f64,
         t: f64,
@@ -674,6 +1025,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         f0: &[f64; 3],
         h: f64,
         y1: &[f64; 3],
+        evals: &mut u64,
     ) -> (f64, [f64; 3]) {
         let phi0 = dir * y0[1];
         let phi1 = dir * y1[1];
@@ -686,14 +1038,15 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y_hi = *y1;
         let tau = bracketed_newton(
             |tau| {
-                let out = ode::dopri5(&mut |tt, yy| self.rhs_slip(tt, yy, u, dir), t, y0, f0, tau);
-                (dir * out.y[1], dir * out.f[1], out.y)
+                let (y_tau, f_tau) = self.slip_eval(method, u, dir, t, y0, f0, tau);
+                (dir * y_tau[1], dir * f_tau[1], y_tau)
             },
             0.0,
             h,
             guess,
             self.cfg.event_tolerance,
             &mut y_hi,
+            evals,
         );
         (tau, y_hi)
     }
@@ -777,6 +1130,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             [m1, w, a0 + da * inv_tb, wdot]
         };
         self.steps += 1;
+        self.spend(WorkKind::ClosedForm, 1, t0)?;
         let span = end - t0;
         if events {
             // extremum of w: w' = e (alpha (K - w0) + F/TM) - K beta E = 0
@@ -794,6 +1148,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 let yc = eval(cand);
                 if dir * yc[1] <= 0.0 {
                     let mut y_hi = yc;
+                    let mut evals = 0;
                     let tau = bracketed_newton(
                         |tau| {
                             let y = eval(tau);
@@ -804,7 +1159,9 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                         0.5 * (lo + cand),
                         self.cfg.event_tolerance,
                         &mut y_hi,
+                        &mut evals,
                     );
+                    self.spend(WorkKind::Events, evals, t0)?;
                     let te = if tau >= span { end } else { t0 + tau };
                     self.zero_speed(s, te, y_hi[0], y_hi[2])?;
                     return Ok(te);
@@ -849,6 +1206,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y = [s.m1, s.w, s.a, l.sigma0 * s.z];
         let mut rejected_last = false;
         while t < end {
+            self.spend(WorkKind::Dynamic, 1, t)?;
             let h = self.step_size(t, end);
             if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
@@ -1039,6 +1397,7 @@ fn first_crossing(
 /// start), by Newton iteration safeguarded by bisection, until the bracket is narrower than `tol`.
 /// `f(tau)` returns `(phi, dphi/dtau, state)`. Returns the upper bracket end (where `phi <= 0`, the
 /// speed has reached zero) and leaves its state in `state_hi`.
+#[allow(clippy::too_many_arguments)]
 fn bracketed_newton<Y: Copy>(
     mut f: impl FnMut(f64) -> (f64, f64, Y),
     mut lo: f64,
@@ -1046,6 +1405,7 @@ fn bracketed_newton<Y: Copy>(
     guess: f64,
     tol: f64,
     state_hi: &mut Y,
+    evals: &mut u64,
 ) -> f64 {
     let mut s = guess;
     for _ in 0..200 {
@@ -1055,6 +1415,7 @@ fn bracketed_newton<Y: Copy>(
         if !(s > lo && s < hi) {
             s = 0.5 * (lo + hi);
         }
+        *evals += 1;
         let (phi, dphi, y) = f(s);
         if phi > 0.0 {
             lo = s;

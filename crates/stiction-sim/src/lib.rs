@@ -12,9 +12,15 @@ pub mod plant;
 pub mod signal;
 
 pub use cascade::CascadeController;
-pub use engine::{Controller, Engine, EngineConfig, MAX_SAMPLES, Measurement, Noise, Trace};
-pub use error::{ParamError, SimError};
+pub use engine::{
+    Controller, DEFAULT_STEPS_PER_SAMPLE, Engine, EngineConfig, MAX_SAMPLES, Measurement, Noise,
+    Trace, WorkBudget,
+};
+pub use error::{LikelyCause, ParamError, SimError, WorkKind};
 pub use friction::{CoulombViscous, Friction, FrictionModel, Karnopp, LuGre, NoFriction, Stribeck};
-pub use hybrid::{FrictionMode, Hybrid, IntegratorConfig, PlantState};
+pub use hybrid::{
+    DEADLINE_CHECK_INTERVAL, FrictionMode, Hybrid, IntegratorConfig, PlantState, STIFF_SLIP_RATIO,
+    SlipIntegrator,
+};
 pub use plant::{Cogging, InitialState, Plant};
 pub use signal::Signal;

@@ -1,5 +1,6 @@
 //! Integration tests of stiction-sim, each against an independent truth (see each module).
 
+mod budget;
 mod cascade;
 mod common;
 mod convergence;
