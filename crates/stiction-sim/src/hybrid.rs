@@ -633,9 +633,11 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         }
     }
 
-    #[inline]
+    // Forced inline (with `SlipRhs`, `LugreRhs`): the stages of a step then share common
+    // subexpressions such as the friction's exponential.
+    #[inline(always)]
     fn rhs_slip(&self, t: f64, y: &[f64; 3], u: f64, dir: f64) -> [f64; 3] {
-        let m2 = self.plant.load.value(t);
+        let m2 = self.plant.load.value_inlined(t);
         let cog = self.plant.cogging_torque(y[2]);
         let mf = self.friction.slip(y[1], dir);
         [
@@ -669,27 +671,35 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         }
     }
 
-    /// The method of a slip step of the current interval from speed `w` (see [`SlipIntegrator`]).
-    #[inline]
-    fn slip_method(&self, w: f64, dir: f64) -> SlipStep {
+    /// The method of every slip step of the current interval when it does not depend on the
+    /// speed (always on the project's drives: then the explicit path pays nothing per step).
+    fn fixed_slip_method(&self) -> Option<SlipStep> {
         let limit = STIFF_SLIP_RATIO / self.interval;
-        // The friction slope is evaluated only where its bound could make it stiff.
-        let stiff_friction = || {
-            self.slope_bound_over_tm > limit
-                && self.friction.slip_slope(w, dir).abs() * self.inv_tm > limit
-        };
         match self.cfg.slip_integrator {
-            SlipIntegrator::Explicit => SlipStep::Explicit,
-            SlipIntegrator::Stiff => SlipStep::SplitImplicit,
-            SlipIntegrator::Auto => {
-                if stiff_friction() {
-                    SlipStep::SplitImplicit
-                } else if self.inv_tei > limit {
+            SlipIntegrator::Explicit => Some(SlipStep::Explicit),
+            SlipIntegrator::Stiff => Some(SlipStep::SplitImplicit),
+            SlipIntegrator::Auto if self.slope_bound_over_tm <= limit => {
+                Some(if self.inv_tei > limit {
                     SlipStep::SplitExplicit
                 } else {
                     SlipStep::Explicit
-                }
+                })
             }
+            SlipIntegrator::Auto => None,
+        }
+    }
+
+    /// The method of a slip step of the current interval from speed `w` under
+    /// [`SlipIntegrator::Auto`] when the friction's slope bound could make it stiff (else
+    /// [`Hybrid::fixed_slip_method`] decides).
+    fn slip_method(&self, w: f64, dir: f64) -> SlipStep {
+        let limit = STIFF_SLIP_RATIO / self.interval;
+        if self.friction.slip_slope(w, dir).abs() * self.inv_tm > limit {
+            SlipStep::SplitImplicit
+        } else if self.inv_tei > limit {
+            SlipStep::SplitExplicit
+        } else {
+            SlipStep::Explicit
         }
     }
 
@@ -721,9 +731,41 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         h: f64,
     ) -> Option<ode::StepOut<3>> {
         if method == SlipStep::Explicit {
-            let mut rhs = |tt: f64, yy: &[f64; 3]| self.rhs_slip(tt, yy, u, dir);
-            return Some(ode::dopri5(&mut rhs, t, y, f0, h));
+            Some(self.explicit_step(u, dir, t, y, f0, h))
+        } else {
+            self.split_step(method == SlipStep::SplitImplicit, u, dir, t, y, f0, h)
         }
+    }
+
+    /// One Dormand-Prince 5(4) step on `(m1, w, a)`, the right-hand side inlined into every
+    /// stage ([`SlipRhs`]: a closure there ends up called per stage, about 20 % more
+    /// instructions on the benches).
+    #[inline]
+    fn explicit_step(
+        &self,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+    ) -> ode::StepOut<3> {
+        ode::dopri5(&mut SlipRhs { hy: self, u, dir }, t, y, f0, h)
+    }
+
+    /// The split slip step of [`Hybrid::slip_step`] (`implicit`: RODAS4 on the mechanics).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn split_step(
+        &self,
+        implicit: bool,
+        u: f64,
+        dir: f64,
+        t: f64,
+        y: &[f64; 3],
+        f0: &[f64; 3],
+        h: f64,
+    ) -> Option<ode::StepOut<3>> {
         let (tei, inv_tei, inv_tm, inv_tb) =
             (self.plant.tei, self.inv_tei, self.inv_tm, self.inv_tb);
         let d = y[0] - u;
@@ -746,7 +788,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let z0 = [y[1], y[2]];
         // dv/dtau at 0 = dw/dt - dphi/dtau(0) = dw/dt - d/TM; db/dtau = da/dt at 0 (psi'(0) = 0).
         let g0 = [f0[1] - d * inv_tm, f0[2]];
-        let out = if method == SlipStep::SplitExplicit {
+        let out = if !implicit {
             ode::dopri5(&mut g, 0.0, &z0, &g0, h)
         } else {
             // J = [[-p, -q], [1/TB, 0]], p = mf'(w)/TM, q = m_cog'(a)/TM; (c I - J) x = r by
@@ -815,23 +857,26 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y = [s.m1, s.w, s.a];
         let mut f0 = self.rhs_slip(t, &y, u, dir);
         let mut rejected_last = false;
+        let fixed = self.fixed_slip_method();
         while t < end {
             let h = self.step_size(t, end);
             if h.is_nan() || h <= 1e-15 * t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { time: t });
             }
-            let method = self.slip_method(y[1], dir);
+            let method = fixed.unwrap_or_else(|| self.slip_method(y[1], dir));
             let stiff = method != SlipStep::Explicit;
-            let kind = if stiff {
-                WorkKind::StiffSlip
+            let out = if stiff {
+                self.spend(WorkKind::StiffSlip, 1, t)?;
+                let implicit = method == SlipStep::SplitImplicit;
+                let Some(out) = self.split_step(implicit, u, dir, t, &y, &f0, h) else {
+                    self.h = h * 0.5;
+                    self.rejected += 1;
+                    continue;
+                };
+                out
             } else {
-                WorkKind::Slip
-            };
-            self.spend(kind, 1, t)?;
-            let Some(out) = self.slip_step(method, u, dir, t, &y, &f0, h) else {
-                self.h = h * 0.5;
-                self.rejected += 1;
-                continue;
+                self.spend(WorkKind::Slip, 1, t)?;
+                self.explicit_step(u, dir, t, &y, &f0, h)
             };
             let err = self.error_norm(&y, &out.y, &out.err);
             if self.cfg.fixed_step.is_none() {
@@ -1176,7 +1221,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         Ok(end)
     }
 
-    #[inline]
+    #[inline(always)]
     fn rhs_lugre(&self, l: &LuGre, t: f64, y: &[f64; 4], u: f64) -> [f64; 4] {
         // y = [m1, w, a, zeta = sigma0 z]
         let w = y[1];
@@ -1236,7 +1281,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             let dm2 = self.plant.load.derivative(t);
             let dfdt = [0.0, -dm2 * self.inv_tm, 0.0, 0.0];
             let out = ode::rodas4(
-                &mut |tt, yy| self.rhs_lugre(l, tt, yy, u),
+                &mut LugreRhs { hy: self, l, u },
                 &|b| solver.solve(b),
                 t,
                 &y,
@@ -1274,6 +1319,34 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         s.a = y[2];
         s.z = y[3] / l.sigma0;
         Ok(end)
+    }
+}
+
+/// The slip right-hand side as an [`ode::Rhs`], inlined into every Dormand-Prince stage.
+struct SlipRhs<'a, 'p, F: Friction> {
+    hy: &'a Hybrid<'p, F>,
+    u: f64,
+    dir: f64,
+}
+
+impl<F: Friction> ode::Rhs<3> for SlipRhs<'_, '_, F> {
+    #[inline(always)]
+    fn eval(&mut self, t: f64, y: &[f64; 3]) -> [f64; 3] {
+        self.hy.rhs_slip(t, y, self.u, self.dir)
+    }
+}
+
+/// The LuGre right-hand side as an [`ode::Rhs`], inlined into every RODAS4 stage.
+struct LugreRhs<'a, 'p, F: Friction> {
+    hy: &'a Hybrid<'p, F>,
+    l: &'a LuGre,
+    u: f64,
+}
+
+impl<F: Friction> ode::Rhs<4> for LugreRhs<'_, '_, F> {
+    #[inline(always)]
+    fn eval(&mut self, t: f64, y: &[f64; 4]) -> [f64; 4] {
+        self.hy.rhs_lugre(self.l, t, y, self.u)
     }
 }
 

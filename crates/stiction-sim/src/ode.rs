@@ -58,24 +58,37 @@ fn lin<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64
     out
 }
 
+/// A right-hand side `f(t, y)`: any closure, or a type whose `eval` is forced inline into every
+/// stage (a closure with a large body is called, not inlined, once per stage).
+pub(crate) trait Rhs<const N: usize> {
+    fn eval(&mut self, t: f64, y: &[f64; N]) -> [f64; N];
+}
+
+impl<const N: usize, F: FnMut(f64, &[f64; N]) -> [f64; N]> Rhs<N> for F {
+    #[inline(always)]
+    fn eval(&mut self, t: f64, y: &[f64; N]) -> [f64; N] {
+        self(t, y)
+    }
+}
+
 /// One Dormand-Prince 5(4) step of size `h` from `(t, y)` with `f0 = f(t, y)`.
 #[inline]
 pub(crate) fn dopri5<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    f: &mut impl Rhs<N>,
     t: f64,
     y: &[f64; N],
     f0: &[f64; N],
     h: f64,
 ) -> StepOut<N> {
     let k1 = f0;
-    let k2 = f(t + C2 * h, &lin(y, h, &[(A21, k1)]));
-    let k3 = f(t + C3 * h, &lin(y, h, &[(A31, k1), (A32, &k2)]));
-    let k4 = f(t + C4 * h, &lin(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
-    let k5 = f(
+    let k2 = f.eval(t + C2 * h, &lin(y, h, &[(A21, k1)]));
+    let k3 = f.eval(t + C3 * h, &lin(y, h, &[(A31, k1), (A32, &k2)]));
+    let k4 = f.eval(t + C4 * h, &lin(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
+    let k5 = f.eval(
         t + C5 * h,
         &lin(y, h, &[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
     );
-    let k6 = f(
+    let k6 = f.eval(
         t + h,
         &lin(
             y,
@@ -88,7 +101,7 @@ pub(crate) fn dopri5<const N: usize>(
         h,
         &[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)],
     );
-    let k7 = f(t + h, &y1);
+    let k7 = f.eval(t + h, &y1);
     let mut err = [0.0; N];
     for i in 0..N {
         err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
@@ -142,7 +155,7 @@ pub(crate) const RODAS_GAMMA: f64 = rodas::GAMMA;
 /// caller's factorisation (a dense LU or a structured elimination). `StepOut::f` is left zero.
 #[inline]
 pub(crate) fn rodas4<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    f: &mut impl Rhs<N>,
     solve: &impl Fn(&mut [f64; N]),
     t: f64,
     y: &[f64; N],
@@ -174,20 +187,20 @@ pub(crate) fn rodas4<const N: usize>(
         u
     };
     let k1 = stage(f0, D1, &[]);
-    let k2 = stage(&f(t + CS2 * h, &at(&[(A21, &k1)])), D2, &[(C21, &k1)]);
+    let k2 = stage(&f.eval(t + CS2 * h, &at(&[(A21, &k1)])), D2, &[(C21, &k1)]);
     let k3 = stage(
-        &f(t + CS3 * h, &at(&[(A31, &k1), (A32, &k2)])),
+        &f.eval(t + CS3 * h, &at(&[(A31, &k1), (A32, &k2)])),
         D3,
         &[(C31, &k1), (C32, &k2)],
     );
     let k4 = stage(
-        &f(t + CS4 * h, &at(&[(A41, &k1), (A42, &k2), (A43, &k3)])),
+        &f.eval(t + CS4 * h, &at(&[(A41, &k1), (A42, &k2), (A43, &k3)])),
         D4,
         &[(C41, &k1), (C42, &k2), (C43, &k3)],
     );
     let mut u5 = at(&[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
     let k5 = stage(
-        &f(t + h, &u5),
+        &f.eval(t + h, &u5),
         0.0,
         &[(C51, &k1), (C52, &k2), (C53, &k3), (C54, &k4)],
     );
@@ -195,7 +208,7 @@ pub(crate) fn rodas4<const N: usize>(
         u5[i] += k5[i];
     }
     let k6 = stage(
-        &f(t + h, &u5),
+        &f.eval(t + h, &u5),
         0.0,
         &[(C61, &k1), (C62, &k2), (C63, &k3), (C64, &k4), (C65, &k5)],
     );

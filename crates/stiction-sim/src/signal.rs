@@ -225,6 +225,12 @@ impl Signal {
     /// Value at time `t` (s).
     #[inline]
     pub fn value(&self, t: f64) -> f64 {
+        self.value_inlined(t)
+    }
+
+    /// [`Signal::value`], forced inline (the slip right-hand side: every Dormand-Prince stage).
+    #[inline(always)]
+    pub(crate) fn value_inlined(&self, t: f64) -> f64 {
         match self {
             Signal::Constant(v) => *v,
             Signal::Step { amplitude, start } => {
