@@ -94,8 +94,9 @@ pub enum DesignError {
     /// The inputs span too many orders of magnitude (a gain or time constant far outside any
     /// drive).
     #[error(
-        "{what} is too large for double precision (largest |entry| {largest:e}: its squared norm \
-         is not finite); the drive constants or gains span too many orders of magnitude"
+        "{what} is too large for double precision (largest |entry| {}: its squared norm is not \
+         finite); the drive constants or gains span too many orders of magnitude",
+        Shown(*.largest, None)
     )]
     Overflow {
         /// The matrix (or polynomial) refused.
@@ -116,15 +117,18 @@ pub enum DesignError {
     Numerical(&'static str),
 }
 
-/// A number in a message: as is (or with `decimals`) when moderate, in exponent form when its
-/// magnitude is at least 1e6 or below 1e-4 (never a 300-digit expansion).
+/// A number in a message: as is (or with `decimals`) when moderate, in exponent form to 6
+/// significant digits when its magnitude is at least 1e6 or below 1e-4 (never a 300-digit
+/// expansion).
 pub(crate) struct Shown(pub f64, pub Option<usize>);
 
 impl std::fmt::Display for Shown {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let v = self.0;
         if v.is_finite() && v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
-            write!(f, "{v:e}")
+            // 6 significant digits, shortest form (1e-300, 8.64665e156)
+            let r: f64 = format!("{v:.5e}").parse().unwrap_or(v);
+            write!(f, "{r:e}")
         } else if let Some(d) = self.1 {
             write!(f, "{v:.d$}")
         } else {
@@ -149,5 +153,25 @@ pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, DesignError
         Ok(value)
     } else {
         Err(DesignError::NonFinite { field, value })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Shown;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(Shown(1e308, None).to_string(), "1e308");
+        assert_eq!(Shown(-1e-300, None).to_string(), "-1e-300");
+        assert_eq!(
+            Shown(8.646647167633873e156, None).to_string(),
+            "8.64665e156"
+        );
+        assert_eq!(Shown(0.75342, Some(6)).to_string(), "0.753420");
+        assert_eq!(Shown(-2.5, None).to_string(), "-2.5");
+        assert_eq!(Shown(0.0, None).to_string(), "0");
+        assert_eq!(Shown(f64::INFINITY, None).to_string(), "inf");
+        assert_eq!(Shown(2.16e97, Some(6)).to_string(), "2.16e97");
     }
 }

@@ -2,6 +2,7 @@
 //! loop, allocation in the stepping loop, the scenario format and its schema, physical units.
 
 mod alloc;
+mod bounded;
 mod controller;
 mod design_loop;
 mod schema;
