@@ -307,6 +307,8 @@ pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
             .collect(),
         steps: tr.steps,
         rejected_steps: tr.rejected_steps,
+        stiff_slip_steps: tr.stiff_slip_steps,
+        work: tr.work,
     })
 }
 
@@ -452,8 +454,7 @@ mod tests {
             channel_names: vec![],
             channels: vec![],
             t,
-            steps: 0,
-            rejected_steps: 0,
+            ..Trace::default()
         };
         let r = reduce(&sc, &tr).unwrap();
         assert!(r.len() < n / 2 && r.len() > PLOT_SAMPLES / 4);
