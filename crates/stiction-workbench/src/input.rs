@@ -15,9 +15,13 @@ use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stri
 use stiction_sim::plant::{Cogging, Plant};
 use stiction_sim::{EngineConfig, Noise, Signal};
 
+use crate::export::num;
 use crate::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
+use crate::ranges::{self, schema as sb};
 use crate::scenario::{Scenario, StructureSpec};
 use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
+
+mod plausible;
 
 /// Bad input: the message says which key, which constraint, and where (a front end reports it
 /// as bad input: exit code 2 on the command line).
@@ -40,7 +44,9 @@ fn bad(msg: impl Into<String>) -> InputError {
 #[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
+    #[schemars(length(min = 1, max = ranges::MAX_NAME_CHARS))]
     name: String,
+    #[schemars(range(min = sb::DURATION.0, max = sb::DURATION.1))]
     duration: f64,
     description: Option<String>,
     #[serde(default)]
@@ -60,25 +66,43 @@ struct RawScenario {
 #[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawDrive {
+    #[schemars(range(min = ranges::TM.lo, max = ranges::TM.hi))]
     tm: Option<f64>,
+    #[schemars(range(min = ranges::TB.lo, max = ranges::TB.hi))]
     tb: Option<f64>,
+    #[schemars(range(min = ranges::TEI.lo, max = ranges::TEI.hi))]
     tei: Option<f64>,
+    #[schemars(range(min = ranges::SAMPLE_TIME.lo, max = ranges::SAMPLE_TIME.hi))]
     sample_time: Option<f64>,
+    #[schemars(range(min = sb::LIMIT.0, max = sb::LIMIT.1))]
     torque_limit: Option<f64>,
+    // 0 (an ideal encoder) or a quantum in range.
+    #[schemars(range(min = 0.0, max = ranges::ENCODER_QUANTUM.hi))]
+    #[schemars(extend("anyOf" = [{"maximum": 0.0}, {"minimum": ranges::ENCODER_QUANTUM.lo}]))]
     encoder_resolution: Option<f64>,
+    #[schemars(range(min = ranges::NOISE.lo, max = ranges::NOISE.hi))]
     noise: Option<f64>,
     seed: Option<u64>,
+    #[schemars(range(min = ranges::TM_ERROR.lo, max = ranges::TM_ERROR.hi))]
     tm_error: Option<f64>,
     computation_delay: Option<bool>,
     // physical-units form
+    #[schemars(range(min = sb::INERTIA.0, max = sb::INERTIA.1))]
     inertia: Option<f64>,
+    #[schemars(range(min = ranges::RATED_TORQUE.lo, max = ranges::RATED_TORQUE.hi))]
     rated_torque: Option<f64>,
+    #[schemars(range(min = sb::RATED_SPEED.0, max = sb::RATED_SPEED.1))]
     rated_speed: Option<f64>,
+    #[schemars(range(min = sb::LIMIT.0, max = sb::LIMIT.1))]
     peak_torque: Option<f64>,
+    #[schemars(range(min = ranges::ENCODER_COUNTS.lo, max = ranges::ENCODER_COUNTS.hi))]
     encoder_counts: Option<f64>,
     // linear SI form
+    #[schemars(range(min = sb::INERTIA.0, max = sb::INERTIA.1))]
     mass: Option<f64>,
+    #[schemars(range(min = ranges::RATED_TORQUE.lo, max = ranges::RATED_TORQUE.hi))]
     rated_force: Option<f64>,
+    #[schemars(range(min = sb::LIMIT.0, max = sb::LIMIT.1))]
     force_limit: Option<f64>,
 }
 
@@ -99,13 +123,21 @@ struct RawUnits {
 struct RawFriction {
     model: Option<String>,
     #[serde(rename = "static")]
+    #[schemars(range(min = 0.0, max = sb::TORQUE_ANY))]
     static_: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::TORQUE_ANY))]
     coulomb: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::VISCOUS_ANY))]
     viscous: Option<f64>,
+    #[schemars(range(min = sb::STRIBECK_ANY.0, max = sb::STRIBECK_ANY.1))]
     stribeck_speed: Option<f64>,
+    #[schemars(range(min = ranges::EXPONENT.lo, max = ranges::EXPONENT.hi))]
     exponent: Option<f64>,
+    #[schemars(range(min = sb::SIGMA0_ANY.0, max = sb::SIGMA0_ANY.1))]
     sigma0: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::SIGMA1_ANY))]
     sigma1: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::VISCOUS_ANY))]
     sigma2: Option<f64>,
 }
 
@@ -116,15 +148,25 @@ struct RawFriction {
 struct RawSignal {
     mode: Option<String>,
     shape: Option<String>,
+    #[schemars(range(min = -sb::VALUE, max = sb::VALUE))]
     value: Option<f64>,
+    #[schemars(range(min = -sb::VALUE, max = sb::VALUE))]
     amplitude: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::DURATION.1))]
     start: Option<f64>,
+    #[schemars(range(min = -sb::RATE, max = sb::RATE))]
     slope: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::FREQUENCY))]
     frequency: Option<f64>,
+    #[schemars(range(min = ranges::PHASE.lo, max = ranges::PHASE.hi))]
     phase: Option<f64>,
+    #[schemars(range(min = -sb::VALUE, max = sb::VALUE))]
     offset: Option<f64>,
+    #[schemars(range(min = -sb::VALUE, max = sb::VALUE))]
     distance: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::RATE))]
     max_speed: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::RATE_OF_RATE))]
     acceleration: Option<f64>,
     file: Option<String>,
 }
@@ -133,8 +175,11 @@ struct RawSignal {
 #[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCogging {
+    #[schemars(range(min = -sb::TORQUE_ANY, max = sb::TORQUE_ANY))]
     amplitude: f64,
+    #[schemars(range(min = 0.0, max = sb::PERIODS))]
     periods: f64,
+    #[schemars(range(min = ranges::PHASE.lo, max = ranges::PHASE.hi))]
     phase: Option<f64>,
 }
 
@@ -142,7 +187,9 @@ struct RawCogging {
 #[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawMetrics {
+    #[schemars(range(min = 0.0, max = sb::DURATION.1))]
     window_start: Option<f64>,
+    #[schemars(range(min = sb::STICK_ANY.0, max = sb::STICK_ANY.1))]
     stick_speed: Option<f64>,
     headline: Option<String>,
 }
@@ -152,23 +199,38 @@ struct RawMetrics {
 #[derive(Deserialize, JsonSchema, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct RawStructure {
+    #[schemars(length(min = 1, max = ranges::MAX_NAME_CHARS))]
     name: String,
     kind: String,
     estimator: Option<String>,
+    #[schemars(range(min = ranges::TIME_CONSTANT.lo, max = ranges::TIME_CONSTANT.hi))]
     te: Option<f64>,
+    #[schemars(range(min = ranges::KM.lo, max = ranges::KM.hi))]
     km: Option<f64>,
+    #[schemars(range(min = ranges::TIME_CONSTANT.lo, max = ranges::TIME_CONSTANT.hi))]
     tf: Option<f64>,
+    #[schemars(range(min = ranges::TIME_CONSTANT.lo, max = ranges::TIME_CONSTANT.hi))]
     teo: Option<f64>,
+    #[schemars(range(min = ranges::DAMPING_RATIO.lo, max = ranges::DAMPING_RATIO.hi))]
     d2: Option<f64>,
+    #[schemars(range(min = ranges::DAMPING_RATIO.lo, max = ranges::DAMPING_RATIO.hi))]
     d3: Option<f64>,
+    #[schemars(range(min = ranges::DAMPING_RATIO.lo, max = ranges::DAMPING_RATIO.hi))]
     d4: Option<f64>,
+    #[schemars(range(min = sb::TI.0, max = sb::TI.1))]
     ti: Option<f64>,
+    #[schemars(range(min = 0.0, max = sb::KW))]
     kw: Option<f64>,
+    #[schemars(range(min = sb::KA.0, max = sb::KA.1))]
     ka: Option<f64>,
+    #[schemars(range(min = ranges::MIN_DAMPING.lo, max = ranges::MIN_DAMPING.hi))]
     min_damping: Option<f64>,
     speed_controller: Option<String>,
+    #[schemars(inner(range(min = ranges::FIR_COEFFICIENT.lo, max = ranges::FIR_COEFFICIENT.hi)))]
     speed_filter: Option<Vec<f64>>,
+    #[schemars(range(min = sb::OUTPUT_GAIN_ANY.0, max = sb::OUTPUT_GAIN_ANY.1))]
     output_gain: Option<f64>,
+    #[schemars(range(min = sb::OUTPUT_LIMIT.0, max = sb::OUTPUT_LIMIT.1))]
     output_limit: Option<f64>,
     injected: Option<RawSignal>,
 }
@@ -276,15 +338,41 @@ fn require(field: &str, v: Option<f64>, what: &str) -> Result<f64, InputError> {
     v.ok_or_else(|| bad(format!("{field} is required for {what}")))
 }
 
-/// Reads a `time,value` CSV (an optional header line, comments with `#`).
+/// Reads a text file of at most [`ranges::MAX_FILE_BYTES`] bytes: never more than that is read
+/// (a device such as `/dev/zero` or a huge file is refused without exhausting memory).
+fn read_capped(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut buf = Vec::new();
+    f.take(ranges::MAX_FILE_BYTES + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| e.to_string())?;
+    if buf.len() as u64 > ranges::MAX_FILE_BYTES {
+        return Err(format!(
+            "larger than {} MiB (the most a scenario or table file may hold)",
+            ranges::MAX_FILE_BYTES >> 20
+        ));
+    }
+    String::from_utf8(buf).map_err(|e| format!("not UTF-8 text: {e}"))
+}
+
+/// Reads a `time,value` CSV (an optional header line, comments with `#`), at most
+/// [`ranges::MAX_FILE_BYTES`] bytes and [`ranges::MAX_TABLE_ROWS`] rows.
 fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
-    let text = std::fs::read_to_string(path)
+    let text = read_capped(path)
         .map_err(|e| bad(format!("{field}: cannot read {}: {e}", path.display())))?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
+        }
+        if out.len() == ranges::MAX_TABLE_ROWS {
+            return Err(bad(format!(
+                "{field}: {} has more than {} rows (the most a table may hold)",
+                path.display(),
+                ranges::MAX_TABLE_ROWS
+            )));
         }
         let cols: Vec<&str> = l.split(',').map(str::trim).collect();
         let parse = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite());
@@ -401,7 +489,7 @@ fn to_f64_check(field: &str, v: f64, cond: bool, constraint: &str) -> Result<f64
     if v.is_finite() && cond {
         Ok(v)
     } else {
-        Err(bad(format!("{field} must be {constraint}, got {v}")))
+        Err(bad(format!("{field} must be {constraint}, got {}", num(v))))
     }
 }
 
@@ -497,9 +585,11 @@ fn output_stage(
 
 fn speed_filter(p: &str, c: &[f64]) -> Result<PositionFir<f64>, InputError> {
     PositionFir::try_new(PositionFirParams { coefficients: c }).map_err(|_| {
+        let got: Vec<String> = c.iter().map(|v| num(*v)).collect();
         bad(format!(
             "{p}.speed_filter must be 1 to {MAX_FIR_TAPS} finite coefficients [c0, c1, ...] \
-             (c0 on the newest position) summing to 1, got {c:?}"
+             (c0 on the newest position) summing to 1, got [{}]",
+            got.join(", ")
         ))
     })
 }
@@ -740,8 +830,7 @@ pub fn load(path: &Path) -> Result<Scenario, InputError> {
 /// reference's, then the load's) as it was opened, i.e. joined to `path`'s directory. A front end
 /// uses the list to keep its outputs from overwriting its inputs.
 pub fn load_with_sources(path: &Path) -> Result<(Scenario, Vec<PathBuf>), InputError> {
-    let src = std::fs::read_to_string(path)
-        .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
+    let src = read_capped(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
     let mut sources = vec![path.to_path_buf()];
     let sc = parse_collecting(
         Format::of_path(path),
@@ -804,6 +893,12 @@ fn convert(
         Some(l) => signal("load", l, base, LoopMode::Position, tb, sources)?,
         None => Signal::Constant(0.0),
     };
+    // The table rows as written, for the range checks (an SI file's rows are scaled below).
+    let rows = |s: &Signal| match s {
+        Signal::Table(r) if !units.is_per_unit() => Some(r.clone()),
+        _ => None,
+    };
+    let (reference_table, load_table) = (rows(&reference), rows(&load));
     if !units.is_per_unit() {
         // Positions are per-unit already (the base is one position unit); speeds and torques
         // are divided by their bases. A speed-mode trapezoid is given as a position profile.
@@ -899,6 +994,14 @@ fn convert(
         units,
     };
     sc.validate().map_err(|e| bad(e.to_string()))?;
+    plausible::check(
+        raw,
+        &sc,
+        &plausible::FileTables {
+            reference: reference_table.as_deref(),
+            load: load_table.as_deref(),
+        },
+    )?;
     Ok(sc)
 }
 

@@ -5,6 +5,7 @@
 pub mod export;
 pub mod input;
 pub mod metrics;
+pub mod ranges;
 pub mod run;
 pub mod scenario;
 pub mod study;
@@ -12,6 +13,9 @@ pub mod units;
 
 pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
 pub use metrics::{Metrics, MetricsConfig};
-pub use run::{Failure, ScenarioResult, StructureResult, run_all, run_all_with_progress};
+pub use run::{
+    Failure, Prepared, ScenarioResult, StructureResult, prepare, run_all, run_all_with_progress,
+    run_prepared,
+};
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};
 pub use units::{UnitSystem, Units};

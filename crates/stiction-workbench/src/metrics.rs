@@ -134,6 +134,15 @@ impl Metrics {
             .and_then(|(_, v)| v)
     }
 
+    /// The name of the first metric that is not finite (an overflow), if any. A run with one is a
+    /// failed run ([`crate::ScenarioError::Metric`]): no output ever shows it.
+    pub fn non_finite(&self) -> Option<&'static str> {
+        self.fields()
+            .into_iter()
+            .find(|(_, v)| v.is_some_and(|v| !v.is_finite()))
+            .map(|(k, _)| k)
+    }
+
     /// Names and values of every scalar metric, in a fixed order (for tables, JSON, CSV).
     /// Limit-cycle figures appear as `limit_cycle_amplitude` and `limit_cycle_period`.
     pub fn fields(&self) -> Vec<(&'static str, Option<f64>)> {

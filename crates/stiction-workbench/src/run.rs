@@ -4,8 +4,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use stiction_design::Design;
+
 use crate::metrics::Metrics;
-use crate::scenario::{Run, Scenario, ScenarioError};
+use crate::scenario::{Run, Scenario, ScenarioError, slug};
 
 /// Why a command failed: bad input (exit 2) or a failed run (exit 1).
 #[derive(Debug)]
@@ -58,30 +60,99 @@ pub struct ScenarioResult {
     pub structures: Vec<StructureResult>,
 }
 
-fn one(sc: &Scenario, i: usize) -> Result<StructureResult, Failure> {
-    let scenario_err = |e: ScenarioError| {
-        let msg = format!("scenario \"{}\": {e}", sc.name);
-        if e.is_input_error() {
-            Failure::Input(msg)
-        } else {
-            Failure::Run(msg)
-        }
-    };
-    let design = sc.design(i).map_err(scenario_err)?;
-    if design.forced && design.check.max_pole_magnitude >= 1.0 {
-        return Err(Failure::Input(format!(
-            "scenario \"{}\": structure \"{}\": the explicit gains give an unstable exact discrete \
-             loop (largest |z| = {:.6} >= 1); refusing to simulate it (`stiction design` shows the poles)",
-            sc.name, sc.structures[i].name, design.check.max_pole_magnitude
-        )));
+/// A [`ScenarioError`] of scenario `sc` as a [`Failure`] (bad input or failed run).
+fn failure(sc: &Scenario, e: ScenarioError) -> Failure {
+    let msg = format!("scenario \"{}\": {e}", sc.name);
+    if e.is_input_error() {
+        Failure::Input(msg)
+    } else {
+        Failure::Run(msg)
     }
-    let run = sc.run_design(i, design).map_err(scenario_err)?;
-    let metrics = sc.metrics(&run.trace);
+}
+
+/// Scenarios whose every structure is designed and checked ([`prepare`]): what [`run_prepared`]
+/// runs.
+pub struct Prepared {
+    scenarios: Vec<Scenario>,
+    /// `designs[s][i]`: structure `i` of scenario `s`.
+    designs: Vec<Vec<Design>>,
+}
+
+impl Prepared {
+    /// The scenarios, in input order.
+    pub fn scenarios(&self) -> &[Scenario] {
+        &self.scenarios
+    }
+
+    /// The design of structure `i` of scenario `s`.
+    pub fn design(&self, s: usize, i: usize) -> &Design {
+        &self.designs[s][i]
+    }
+}
+
+/// Finds every bad input before any run starts: scenario names that give the same file name, and
+/// every structure of every scenario designed and checked ([`Scenario::prepare`], in parallel).
+/// The first error in input order is returned (always a [`Failure::Input`]), so what is reported
+/// does not depend on the order in which designs or runs finish.
+pub fn prepare(scenarios: Vec<Scenario>) -> Result<Prepared, Failure> {
+    for (i, a) in scenarios.iter().enumerate() {
+        if let Some(b) = scenarios[..i]
+            .iter()
+            .find(|b| slug(&b.name) == slug(&a.name))
+        {
+            return Err(Failure::Input(format!(
+                "scenarios \"{}\" and \"{}\" have the same file name {}.svg: give them distinct names",
+                b.name,
+                a.name,
+                slug(&a.name)
+            )));
+        }
+    }
+    let jobs = jobs(&scenarios);
+    let results: Vec<Result<Design, Failure>> = jobs
+        .par_iter()
+        .map(|&(s, i)| {
+            scenarios[s]
+                .prepare(i)
+                .map_err(|e| failure(&scenarios[s], e))
+        })
+        .collect();
+    let mut it = results.into_iter();
+    let mut designs = Vec::with_capacity(scenarios.len());
+    for sc in &scenarios {
+        let mut d = Vec::with_capacity(sc.structures.len());
+        for _ in 0..sc.structures.len() {
+            match it.next() {
+                Some(r) => d.push(r?),
+                None => return Err(Failure::Run("internal: missing design".into())),
+            }
+        }
+        designs.push(d);
+    }
+    Ok(Prepared { scenarios, designs })
+}
+
+/// `(scenario, structure)` for every structure, in input order.
+fn jobs(scenarios: &[Scenario]) -> Vec<(usize, usize)> {
+    scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(s, sc)| (0..sc.structures.len()).map(move |i| (s, i)))
+        .collect()
+}
+
+/// Runs structure `i` of `sc` with its prepared design; a non-finite metric fails the run.
+fn one(sc: &Scenario, i: usize, design: Design) -> Result<StructureResult, Failure> {
+    let run = sc.run_design(i, design).map_err(|e| failure(sc, e))?;
+    let metrics = sc
+        .checked_metrics(i, &run.trace)
+        .map_err(|e| failure(sc, e))?;
     Ok(StructureResult { run, metrics })
 }
 
 /// Runs every structure of every scenario, in parallel (rayon); results in input order, so the
-/// same input gives the same results whatever the thread count.
+/// same input gives the same results whatever the thread count. Every bad input (including an
+/// impossible design) is found first, before any run starts ([`prepare`]).
 pub fn run_all(scenarios: Vec<Scenario>) -> Result<Vec<ScenarioResult>, Failure> {
     run_all_with_progress(scenarios, &|_, _| {})
 }
@@ -92,17 +163,27 @@ pub fn run_all_with_progress(
     scenarios: Vec<Scenario>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<ScenarioResult>, Failure> {
-    let jobs: Vec<(usize, usize)> = scenarios
-        .iter()
+    run_prepared(prepare(scenarios)?, progress)
+}
+
+/// Runs prepared scenarios ([`prepare`]) as [`run_all_with_progress`] does: a failure here is a
+/// failed run (a run that diverged, a metric that overflowed).
+pub fn run_prepared(
+    prepared: Prepared,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<ScenarioResult>, Failure> {
+    let Prepared { scenarios, designs } = prepared;
+    let jobs: Vec<(usize, usize, Design)> = designs
+        .into_iter()
         .enumerate()
-        .flat_map(|(s, sc)| (0..sc.structures.len()).map(move |i| (s, i)))
+        .flat_map(|(s, d)| d.into_iter().enumerate().map(move |(i, d)| (s, i, d)))
         .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     let results: Vec<Result<StructureResult, Failure>> = jobs
-        .par_iter()
-        .map(|&(s, i)| {
-            let r = one(&scenarios[s], i);
+        .into_par_iter()
+        .map(|(s, i, design)| {
+            let r = one(&scenarios[s], i, design);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })

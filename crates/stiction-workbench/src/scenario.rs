@@ -20,7 +20,9 @@ use stiction_sim::{
     SimError, Trace,
 };
 
+use crate::export::num;
 use crate::metrics::{self, Metrics, MetricsConfig};
+use crate::ranges::MAX_NAME_CHARS;
 use crate::units::Units;
 
 /// One structure to design and simulate.
@@ -98,6 +100,14 @@ pub enum ScenarioError {
         /// Why.
         error: stiction_control::Error,
     },
+    /// Explicit gains whose exact discrete loop is unstable: `stiction design` may analyse them,
+    /// a simulation refuses them.
+    Unstable {
+        /// Structure name.
+        structure: String,
+        /// Largest `|z|` of the exact discrete loop (`>= 1`).
+        max_pole_magnitude: f64,
+    },
     /// A run failed (non-finite state, too many events).
     Run {
         /// Structure name.
@@ -105,6 +115,29 @@ pub enum ScenarioError {
         /// Why.
         error: SimError,
     },
+    /// A metric of a finished run is not finite (it overflowed): the run counts as failed, a
+    /// non-finite number never reaches an output.
+    Metric {
+        /// Structure name.
+        structure: String,
+        /// The metric's name (one of [`metrics::FIELD_NAMES`]).
+        metric: &'static str,
+    },
+}
+
+/// A [`SimError`] with its numbers formatted as every message formats them ([`num`]).
+fn sim_error_text(e: &SimError) -> String {
+    match e {
+        SimError::NonFinite { what, time } => format!("non-finite {what} at t = {} s", num(*time)),
+        SimError::StepUnderflow { time } => {
+            format!("integration step size underflow at t = {} s", num(*time))
+        }
+        SimError::TooManyEvents { limit, time } => format!(
+            "more than {limit} friction mode switches within one sample at t = {} s",
+            num(*time)
+        ),
+        other => other.to_string(),
+    }
 }
 
 impl fmt::Display for ScenarioError {
@@ -121,9 +154,27 @@ impl fmt::Display for ScenarioError {
             ScenarioError::Controller { structure, error } => {
                 write!(f, "structure \"{structure}\": invalid controller: {error}")
             }
+            ScenarioError::Unstable {
+                structure,
+                max_pole_magnitude,
+            } => write!(
+                f,
+                "structure \"{structure}\": the explicit gains give an unstable exact discrete \
+                 loop (largest |z| = {max_pole_magnitude:.6} >= 1); refusing to simulate it \
+                 (`stiction design` shows the poles)"
+            ),
             ScenarioError::Run { structure, error } => {
-                write!(f, "structure \"{structure}\": run failed: {error}")
+                write!(
+                    f,
+                    "structure \"{structure}\": run failed: {}",
+                    sim_error_text(error)
+                )
             }
+            ScenarioError::Metric { structure, metric } => write!(
+                f,
+                "structure \"{structure}\": run failed: the metric {metric} is not finite (it \
+                 overflowed); the run's errors are too large to sum"
+            ),
         }
     }
 }
@@ -153,13 +204,16 @@ impl ScenarioError {
         ScenarioError::Invalid {
             field: field.into(),
             constraint: constraint.into(),
-            value: format!("{value}"),
+            value: num(value),
         }
     }
     /// `true` for errors caused by the input (bad value or impossible design), `false` for a
     /// failed run.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, ScenarioError::Run { .. })
+        !matches!(
+            self,
+            ScenarioError::Run { .. } | ScenarioError::Metric { .. }
+        )
     }
 }
 
@@ -230,9 +284,11 @@ impl Scenario {
         let (field, value) = self.in_file_units(field, e.value);
         let e = ParamError { value, ..e };
         match e.constraint {
-            ">= the Coulomb torque" => {
-                ScenarioError::invalid(field, format!(">= friction.coulomb ({coulomb})"), e.value)
-            }
+            ">= the Coulomb torque" => ScenarioError::invalid(
+                field,
+                format!(">= friction.coulomb ({})", num(coulomb)),
+                e.value,
+            ),
             "a non-empty table" => ScenarioError::Invalid {
                 field: format!("{field}.file"),
                 constraint: "a table with at least one row".into(),
@@ -292,6 +348,11 @@ impl Scenario {
                 value: "\"\"".into(),
             });
         }
+        check_name(
+            "name",
+            &self.name,
+            "the scenario's file names, e.g. its SVG",
+        )?;
         positive("duration", self.duration)?;
         if !(self.window_start.is_finite()
             && self.window_start >= 0.0
@@ -299,7 +360,7 @@ impl Scenario {
         {
             return Err(ScenarioError::invalid(
                 "metrics.window_start",
-                format!(">= 0 and < duration ({})", self.duration),
+                format!(">= 0 and < duration ({})", num(self.duration)),
                 self.window_start,
             ));
         }
@@ -349,18 +410,16 @@ impl Scenario {
                     value: "\"\"".into(),
                 });
             }
+            check_name(
+                &format!("structure[{}].name", i + 1),
+                &s.name,
+                "the structure's CSV file name",
+            )?;
             if self.structures[..i].iter().any(|o| o.name == s.name) {
                 return Err(ScenarioError::Invalid {
                     field: format!("structure[{}].name", i + 1),
                     constraint: "unique within the scenario".into(),
                     value: format!("\"{}\" (used twice)", s.name),
-                });
-            }
-            if slug(&s.name).is_empty() {
-                return Err(ScenarioError::Invalid {
-                    field: format!("structure[{}].name", i + 1),
-                    constraint: "contain a letter or digit".into(),
-                    value: format!("\"{}\"", s.name),
                 });
             }
             if self.structures[..i]
@@ -414,6 +473,41 @@ impl Scenario {
             structure: s.name.clone(),
             error,
         })
+    }
+
+    /// Designs structure `i` and checks everything its run needs, so that a run can only fail by
+    /// diverging: the design ([`Scenario::design`]), explicit gains that give an unstable exact
+    /// loop ([`ScenarioError::Unstable`]: `stiction design` analyses them, a simulation refuses
+    /// them) and the controller's coefficients. Every error is an input error.
+    pub fn prepare(&self, i: usize) -> Result<Design, ScenarioError> {
+        let design = self.design(i)?;
+        let structure = || self.structures[i].name.clone();
+        if design.forced && design.check.max_pole_magnitude >= 1.0 {
+            return Err(ScenarioError::Unstable {
+                structure: structure(),
+                max_pole_magnitude: design.check.max_pole_magnitude,
+            });
+        }
+        design
+            .cascade
+            .validate()
+            .map_err(|error| ScenarioError::Controller {
+                structure: structure(),
+                error,
+            })?;
+        Ok(design)
+    }
+
+    /// Every metric of structure `i`'s run, or [`ScenarioError::Metric`] if one is not finite.
+    pub fn checked_metrics(&self, i: usize, trace: &Trace) -> Result<Metrics, ScenarioError> {
+        let m = self.metrics(trace);
+        match m.non_finite() {
+            Some(metric) => Err(ScenarioError::Metric {
+                structure: self.structures[i].name.clone(),
+                metric,
+            }),
+            None => Ok(m),
+        }
     }
 
     /// Designs and simulates structure `i`.
@@ -530,6 +624,29 @@ pub struct Run {
     pub design: Design,
     /// The recorded run.
     pub trace: Trace,
+}
+
+/// A name that names files: at most [`MAX_NAME_CHARS`] characters, and an ASCII letter or digit
+/// (its [`slug`], the file name, is not empty).
+fn check_name(field: &str, name: &str, names: &str) -> Result<(), ScenarioError> {
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Err(ScenarioError::Invalid {
+            field: field.into(),
+            constraint: format!("at most {MAX_NAME_CHARS} characters (it gives {names})"),
+            value: format!("a name of {n} characters"),
+        });
+    }
+    if slug(name).is_empty() {
+        return Err(ScenarioError::Invalid {
+            field: field.into(),
+            constraint: format!(
+                "contain an ASCII letter or digit (its letters and digits give {names})"
+            ),
+            value: format!("\"{name}\""),
+        });
+    }
+    Ok(())
 }
 
 /// File-name slug: lower-case ASCII letters and digits, other runs of characters as one `-`.

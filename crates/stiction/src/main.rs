@@ -295,19 +295,7 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
         inputs: &inputs,
     };
     dest.check()?;
-    for (i, a) in scenarios.iter().enumerate() {
-        if let Some(b) = scenarios[..i]
-            .iter()
-            .find(|b| slug(&b.name) == slug(&a.name))
-        {
-            return Err(Failure::Input(format!(
-                "scenarios \"{}\" and \"{}\" have the same file name {}.svg: give them distinct names",
-                b.name,
-                a.name,
-                slug(&a.name)
-            )));
-        }
-    }
+    // Every bad input (names, designs) is found before any run starts.
     let results = run_all(scenarios)?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;

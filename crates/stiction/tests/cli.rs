@@ -705,10 +705,20 @@ fn unstable_explicit_gains_are_refused() {
 
 #[test]
 fn failed_run_exits_1_and_writes_nothing() {
-    // A valid file whose run blows up: a bristle stiffness of 1e300 makes the LuGre state
-    // non-finite within the first step.
-    let text = format!("{GOOD}\n[friction]\nmodel = \"lugre\"\nsigma0 = 1e300\nsigma1 = 0.0\n");
+    // A valid file whose run fails: a load table that reverses a load above the breakaway torque
+    // every 0.1 us makes the drive stick and slip more than 1000 times within one sample.
     let tmp = tempfile::tempdir().unwrap();
+    let rows: String = (0..3000)
+        .map(|i| {
+            format!(
+                "{:e},{}\n",
+                i as f64 * 1e-7,
+                if i % 2 == 0 { -0.5 } else { 0.5 }
+            )
+        })
+        .collect();
+    write(tmp.path(), "load.csv", &format!("time,value\n{rows}"));
+    let text = format!("{GOOD}\n[load]\nshape = \"table\"\nfile = \"load.csv\"\n");
     let f = write(tmp.path(), "f.toml", &text);
     let out = tmp.path().join("o");
     let o = bin()
@@ -724,7 +734,12 @@ fn failed_run_exits_1_and_writes_nothing() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("run failed"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("run failed"), "{err}");
+    assert!(
+        err.contains("friction mode switches within one sample"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
