@@ -15,7 +15,7 @@ use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stri
 use stiction_sim::plant::{Cogging, Plant};
 use stiction_sim::{EngineConfig, Noise, Signal};
 
-use crate::export::num;
+use crate::message::num;
 use crate::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
 use crate::ranges::{self, schema as sb};
 use crate::scenario::{Scenario, StructureSpec};

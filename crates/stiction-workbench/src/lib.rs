@@ -4,6 +4,7 @@
 
 pub mod export;
 pub mod input;
+pub mod message;
 pub mod metrics;
 pub mod ranges;
 pub mod run;

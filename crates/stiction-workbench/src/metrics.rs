@@ -456,6 +456,23 @@ mod tests {
         }
     }
 
+    /// A metric that overflows is reported by name (the run then fails, see
+    /// `ScenarioError::Metric`); finite metrics report none.
+    #[test]
+    fn a_non_finite_metric_is_named() {
+        let n = 100;
+        let tr = trace(1e-3, &vec![1e160; n], &vec![0.0; n], &vec![false; n]);
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.05));
+        assert!(m.iae.is_finite());
+        assert_eq!(m.ise, f64::INFINITY);
+        assert_eq!(m.non_finite(), Some("ise"));
+        let tr = trace(1e-3, &vec![1.0; n], &vec![0.0; n], &vec![false; n]);
+        assert_eq!(
+            compute(&tr, &cfg(LoopMode::Position, 0.05)).non_finite(),
+            None
+        );
+    }
+
     #[test]
     fn integrals_of_a_first_order_step_match_hand_sums() {
         // e_k = q^k for a unit step with y_k = 1 - q^k: IAE = T/(1-q) (geometric series over

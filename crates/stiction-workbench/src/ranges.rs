@@ -13,7 +13,7 @@
 //! (the `SCHEMA_*` constants): an editor flags what no drive could have, the parser checks the
 //! range of the scenario's own drive.
 
-use crate::export::num;
+use crate::message::{num, num_sig};
 
 /// A closed range `[lo, hi]` of a key's value in the model's units, and why it is plausible.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -345,11 +345,6 @@ pub fn ka(tb: f64, sample_time: f64) -> Range {
     }
 }
 
-/// Rounds to 6 significant digits (a range's bounds converted to the file's units).
-fn round6(v: f64) -> f64 {
-    format!("{v:.5e}").parse().unwrap_or(v)
-}
-
 /// Checks `value` (as written in the file) against `range` after converting it with `to_range`
 /// (the range's value is `value * to_range`). The message gives the key, the range in the file's
 /// unit `unit`, the reason and the value as written.
@@ -373,10 +368,12 @@ pub fn check_why(
     why: &str,
     unit: &str,
 ) -> Result<(), String> {
-    if range.contains(value * to_range) {
+    // A relative slack of 1e-12: a bound as printed (or as computed from the file's units) is in.
+    let v = value * to_range;
+    let slack = |b: f64| 1e-12 * b.abs();
+    if v.is_finite() && v >= range.lo - slack(range.lo) && v <= range.hi + slack(range.hi) {
         return Ok(());
     }
-    let (lo, hi) = (round6(range.lo / to_range), round6(range.hi / to_range));
     let unit = if unit.is_empty() {
         String::new()
     } else {
@@ -384,8 +381,8 @@ pub fn check_why(
     };
     Err(format!(
         "{key} must be in [{}, {}]{unit} ({}), got {}",
-        num(lo),
-        num(hi),
+        num_sig(range.lo / to_range, 6),
+        num_sig(range.hi / to_range, 6),
         why,
         num(value)
     ))

@@ -20,7 +20,7 @@ use stiction_sim::{
     SimError, Trace,
 };
 
-use crate::export::num;
+use crate::message::{fixed, num};
 use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::ranges::MAX_NAME_CHARS;
 use crate::units::Units;
@@ -140,6 +140,38 @@ fn sim_error_text(e: &SimError) -> String {
     }
 }
 
+/// A [`DesignError`] with its numbers formatted as every message formats them.
+fn design_error_text(e: &DesignError) -> String {
+    match e {
+        DesignError::NegativeKm { te, km, te_max } => format!(
+            "`te` = {} gives `km` = {} < 0: with acceleration feedback `te` must be <= {} (the \
+             km = 0 value TS/(D3 D2) or TS/(D4 D3 D2))",
+            num(*te),
+            num(*km),
+            num(*te_max)
+        ),
+        DesignError::Unstable {
+            structure,
+            max_pole_magnitude,
+        } => format!(
+            "exact discrete loop of {structure} is unstable: largest |z| = {}",
+            fixed(*max_pole_magnitude, 6)
+        ),
+        DesignError::PoorlyDamped {
+            structure,
+            damping,
+            limit,
+            pole_magnitude,
+        } => format!(
+            "exact discrete loop of {structure} is poorly damped: damping {} < {} (pole |z| = {})",
+            fixed(*damping, 4),
+            num(*limit),
+            fixed(*pole_magnitude, 6)
+        ),
+        other => other.to_string(),
+    }
+}
+
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -149,7 +181,11 @@ impl fmt::Display for ScenarioError {
                 value,
             } => write!(f, "{field} must be {constraint}, got {value}"),
             ScenarioError::Design { structure, error } => {
-                write!(f, "structure \"{structure}\": design impossible: {error}")
+                write!(
+                    f,
+                    "structure \"{structure}\": design impossible: {}",
+                    design_error_text(error)
+                )
             }
             ScenarioError::Controller { structure, error } => {
                 write!(f, "structure \"{structure}\": invalid controller: {error}")
@@ -160,8 +196,9 @@ impl fmt::Display for ScenarioError {
             } => write!(
                 f,
                 "structure \"{structure}\": the explicit gains give an unstable exact discrete \
-                 loop (largest |z| = {max_pole_magnitude:.6} >= 1); refusing to simulate it \
-                 (`stiction design` shows the poles)"
+                 loop (largest |z| = {} >= 1); refusing to simulate it (`stiction design` shows \
+                 the poles)",
+                fixed(*max_pole_magnitude, 6)
             ),
             ScenarioError::Run { structure, error } => {
                 write!(
@@ -381,17 +418,16 @@ impl Scenario {
             .map_err(|e| self.file_error(e))?;
         positive("drive.tm (used for design)", self.design_tm)?;
         // The trace holds ~20 columns per sample: 1e6 samples are ~160 MB.
-        if self.duration / self.engine.sample_time > 1e6 {
+        let t = self.engine.sample_time;
+        if self.duration / t > 1e6 || self.duration < 2.0 * t {
             return Err(ScenarioError::invalid(
                 "duration",
-                "at most 1e6 sampling times (drive.sample_time)",
-                self.duration,
-            ));
-        }
-        if self.duration < 2.0 * self.engine.sample_time {
-            return Err(ScenarioError::invalid(
-                "duration",
-                ">= 2 drive.sample_time",
+                format!(
+                    "in [2 T, 1e6 T] = [{}, {}] s with T = drive.sample_time (at least two \
+                     samples; at most 1e6, whose trace is about 160 MB)",
+                    num(2.0 * t),
+                    num(1e6 * t)
+                ),
                 self.duration,
             ));
         }
@@ -641,7 +677,7 @@ fn check_name(field: &str, name: &str, names: &str) -> Result<(), ScenarioError>
         return Err(ScenarioError::Invalid {
             field: field.into(),
             constraint: format!(
-                "contain an ASCII letter or digit (its letters and digits give {names})"
+                "a name with an ASCII letter or digit (its letters and digits give {names})"
             ),
             value: format!("\"{name}\""),
         });

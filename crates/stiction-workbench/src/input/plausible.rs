@@ -144,7 +144,11 @@ pub(super) fn check(
         u.speed_in(1.0),
         u.torque_per_speed_in(1.0),
     );
-    let (torque, speed, position) = (u.torque_unit(), u.speed_unit(), u.position_unit());
+    let (torque, speed, position) = if per_unit {
+        ("p.u. torque", "p.u. speed", "p.u. position")
+    } else {
+        (u.torque_unit(), u.speed_unit(), u.position_unit())
+    };
     let per_speed = if per_unit {
         "p.u.".to_string()
     } else {
@@ -186,7 +190,7 @@ pub(super) fn check(
             &range,
             &format!(
                 "it sets TB = one position unit over the rated speed, {} s here; {}",
-                crate::export::num(p.tb),
+                crate::message::num(p.tb),
                 ranges::TB.why
             ),
             unit,
@@ -206,7 +210,7 @@ pub(super) fn check(
             &ranges::TM,
             &format!(
                 "it sets {tm_rule}, {} s here; {}",
-                crate::export::num(p.tm),
+                crate::message::num(p.tm),
                 ranges::TM.why
             ),
             mass_unit,

@@ -1,9 +1,12 @@
 //! Integration tests of stiction-workbench: the engine against the design crate's exact discrete
-//! loop, allocation in the stepping loop, the scenario format and its schema, physical units.
+//! loop, allocation in the stepping loop, the scenario format and its schema, plausibility ranges,
+//! physical units.
 
 mod alloc;
 mod controller;
 mod design_loop;
+mod inputs;
+mod ranges;
 mod schema;
 mod units;
 
