@@ -1347,3 +1347,171 @@ fn bad_controller_and_unit_keys_exit_2_and_write_nothing() {
         assert!(!out.exists());
     }
 }
+
+// ---- issue 8: every input answers in bounded time and with the right exit code ----
+
+/// The values of issue 8 that used to hang `design`, run without bound or end as a failed run
+/// (exit 1) are bad input: exit 2 from `design`, `simulate` and `compare`, with the key, the
+/// range and the reason, nothing written.
+#[test]
+fn implausible_values_exit_2_and_write_nothing() {
+    let st = "name = \"A\"\nkind = \"standard\"";
+    let cases = [
+        (
+            GOOD.replace("tm = 0.1", "tm = 0.1\ntei = 1e-9"),
+            "drive.tei must be in [1e-7, 1] s (a current loop faster than 0.1 us or slower than \
+             1 s is not a servo drive), got 1e-9",
+        ),
+        (
+            GOOD.replace("tm = 0.1", "tb = 1e150"),
+            "drive.tb must be in [1e-6, 1e6] s",
+        ),
+        (
+            GOOD.replace("tm = 0.1", "tb = 1e-300"),
+            "drive.tb must be in [1e-6, 1e6] s",
+        ),
+        (
+            GOOD.replace("tm = 0.1", "encoder_resolution = 5e-324"),
+            "drive.encoder_resolution must be in [1e-12, 10] p.u. position",
+        ),
+        (
+            format!("{GOOD}\n[friction]\nviscous = 1e98\n"),
+            "friction.viscous must be in [0, 100]",
+        ),
+        (
+            format!("{GOOD}\n[load]\nshape = \"constant\"\nvalue = -1e308\n"),
+            "load.value must be in [-100, 100] p.u. torque (at most 100 times the rated \
+             torque), got -1e308",
+        ),
+        (
+            GOOD.replace(st, &format!("{st}\nti = 5e-4\nkw = 1e154\nka = 38")),
+            "structure[1].kw must be in [0, 10000]",
+        ),
+        (
+            GOOD.replace(st, &format!("{st}\nti = 1e-300\nkw = 20\nka = 38")),
+            "structure[1].ti must be in [1e-9, 1000] s",
+        ),
+        (
+            format!("{GOOD}\n[cogging]\namplitude = 0.02\nperiods = 1e12\n"),
+            "cogging.periods must be in [0, 10000] per p.u. position",
+        ),
+        (
+            format!("{GOOD}\n[load]\nshape = \"sine\"\namplitude = 0.1\nfrequency = 1e9\n"),
+            "load.frequency must be in [0, 5000] Hz",
+        ),
+        (
+            format!("{GOOD}\n[friction]\nmodel = \"lugre\"\nsigma0 = 1e300\nsigma1 = 0.0\n"),
+            "friction.sigma0 must be in [1, 1e10]",
+        ),
+        // The overflowing ISE: a constant reference of 1e160 with a torque limit.
+        (
+            GOOD.replace("tm = 0.1", "tm = 0.1\ntorque_limit = 1.0").replace(
+                "amplitude = 0.001",
+                "shape = \"constant\"\nvalue = 1e160",
+            ),
+            "reference.value must be in [-20, 20] p.u. position",
+        ),
+    ];
+    for (text, want) in &cases {
+        let t = std::time::Instant::now();
+        assert_bad(text, &[want]);
+        assert!(t.elapsed().as_secs() < 20, "{want}");
+    }
+}
+
+/// A table file is read up to 16 MiB: `/dev/zero` is refused at once, not read until memory runs
+/// out.
+#[test]
+fn a_table_file_is_read_with_a_size_cap() {
+    if !Path::new("/dev/zero").exists() {
+        return;
+    }
+    let text = GOOD.replace(
+        "amplitude = 0.001",
+        "shape = \"table\"\nfile = \"/dev/zero\"",
+    );
+    let t = std::time::Instant::now();
+    assert_bad(&text, &["reference.file: cannot read /dev/zero", "larger than 16 MiB"]);
+    assert!(t.elapsed().as_secs() < 20);
+    let tmp = tempfile::tempdir().unwrap();
+    assert_refused(
+        bin().arg("design").arg("/dev/zero"),
+        tmp.path(),
+        &["cannot read /dev/zero: larger than 16 MiB"],
+    );
+}
+
+/// One structure whose run fails and one impossible to design: every structure is designed
+/// before any run starts, so `simulate`, `compare` and `design` say 2 whatever the order.
+#[test]
+fn exit_code_does_not_depend_on_the_order_of_structures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rows: String = (0..3000)
+        .map(|i| format!("{:e},{}\n", i as f64 * 1e-7, if i % 2 == 0 { -0.5 } else { 0.5 }))
+        .collect();
+    write(tmp.path(), "load.csv", &rows);
+    let load = "[load]\nshape = \"table\"\nfile = \"load.csv\"\n";
+    let a = "[[structure]]\nname = \"A\"\nkind = \"standard\"\n";
+    let b = "[[structure]]\nname = \"B\"\nkind = \"acceleration-feedback\"\nestimator = \"ideal\"\nte = 0.1\n";
+    let head = "name = \"t\"\nduration = 0.2\n[reference]\namplitude = 0.001\n";
+    // A alone: its run fails (exit 1); `design` has nothing to object to.
+    let f = write(tmp.path(), "a.toml", &format!("{head}{load}{a}"));
+    let out = tmp.path().join("o");
+    let o = bin().arg("simulate").arg(&f).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!out.exists());
+    bin().arg("design").arg(&f).assert().success();
+    for (i, body) in [format!("{a}{b}"), format!("{b}{a}")].iter().enumerate() {
+        let f = write(tmp.path(), &format!("ab{i}.toml"), &format!("{head}{load}{body}"));
+        let want = ["structure \"B\"", "design impossible"];
+        assert_refused(bin().arg("design").arg(&f), tmp.path(), &want);
+        for cmd in ["simulate", "compare"] {
+            assert_refused(bin().arg(cmd).arg(&f).arg("--out").arg(&out), tmp.path(), &want);
+        }
+    }
+    // Across files of one comparison too.
+    let fa = write(tmp.path(), "fa.toml", &format!("{head}{load}{a}"));
+    let fb = write(
+        tmp.path(),
+        "fb.toml",
+        &format!("{head}{b}").replace("name = \"t\"", "name = \"u\""),
+    );
+    for files in [[&fa, &fb], [&fb, &fa]] {
+        assert_refused(
+            bin().arg("compare").args(files).arg("--out").arg(&out),
+            tmp.path(),
+            &["design impossible"],
+        );
+    }
+}
+
+/// Scenario and structure names are checked like keys, before anything runs.
+#[test]
+fn bad_names_exit_2_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let long = "s".repeat(300);
+    let cases = [
+        (
+            GOOD.replace("name = \"t\"", "name = \"名前\""),
+            "name must be a name with an ASCII letter or digit",
+        ),
+        (
+            GOOD.replace("name = \"t\"", "name = \"-\""),
+            "name must be a name with an ASCII letter or digit",
+        ),
+        (
+            GOOD.replace("name = \"A\"", &format!("name = \"{long}\"")),
+            "structure[1].name must be at most 64 characters (it gives the structure's CSV file \
+             name), got a name of 300 characters",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let f = write(root, &format!("n{i}.toml"), text);
+        let out = root.join(format!("out{i}"));
+        assert_refused(bin().arg("design").arg(&f), root, &[want]);
+        for cmd in ["simulate", "compare"] {
+            assert_refused(bin().arg(cmd).arg(&f).arg("--out").arg(&out), root, &[want]);
+        }
+    }
+}
