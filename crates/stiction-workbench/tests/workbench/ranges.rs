@@ -752,3 +752,69 @@ fn the_schema_bounds_every_number() {
     // 0 is an ideal encoder.
     assert!(validator.is_valid(&json(&format!("{STEP}[drive]\nencoder_resolution = 0\n"))));
 }
+
+/// The README's range columns are the code's ranges (they cannot drift apart).
+#[test]
+fn the_readme_tables_give_the_codes_ranges() {
+    use stiction_workbench::ranges::{self, Range};
+    let readme = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    // The README's number style: plain in [0.01, 1000), exponent form otherwise.
+    let n = |x: f64| {
+        if x == 0.0 || (0.01..1000.0).contains(&x.abs()) {
+            format!("{x}")
+        } else {
+            format!("{x:e}")
+        }
+    };
+    let cases: [(&str, Range); 20] = [
+        ("`tm`", ranges::TM),
+        ("`tb`", ranges::TB),
+        ("`tei`", ranges::TEI),
+        ("`sample_time`", ranges::SAMPLE_TIME),
+        ("`torque_limit`", ranges::TORQUE_LIMIT),
+        ("`noise`", ranges::NOISE),
+        ("`tm_error`", ranges::TM_ERROR),
+        ("`rated_torque` / `rated_force`", ranges::RATED_TORQUE),
+        ("`encoder_counts`", ranges::ENCODER_COUNTS),
+        ("`static`", ranges::FRICTION_TORQUE),
+        ("`coulomb`", ranges::FRICTION_TORQUE),
+        ("`viscous`", ranges::VISCOUS),
+        ("`stribeck_speed`", ranges::STRIBECK_SPEED),
+        ("`exponent`", ranges::EXPONENT),
+        ("`sigma0`", ranges::SIGMA0),
+        ("`sigma1`", ranges::SIGMA1),
+        ("`sigma2`", ranges::VISCOUS),
+        ("`te`", ranges::TIME_CONSTANT),
+        ("`km`", ranges::KM),
+        ("`min_damping`", ranges::MIN_DAMPING),
+    ];
+    for (key, r) in cases {
+        let want = format!("`[{}, {}]`", n(r.lo), n(r.hi));
+        let rows: Vec<&str> = readme
+            .lines()
+            .filter(|l| l.starts_with(&format!("| {key} |")))
+            .collect();
+        assert!(!rows.is_empty(), "{key}: no README row");
+        for row in rows {
+            assert!(row.contains(&want), "{key}: {want} not in {row}");
+        }
+    }
+    for (key, r) in [
+        ("`d2`, `d3`, `d4`", ranges::DAMPING_RATIO),
+        ("`tf`", ranges::TIME_CONSTANT),
+        ("`teo`", ranges::TIME_CONSTANT),
+        ("`encoder_resolution`", ranges::ENCODER_QUANTUM),
+        ("`output_gain`", ranges::OUTPUT_GAIN),
+    ] {
+        let want = format!("`[{}, {}]`", n(r.lo), n(r.hi));
+        assert!(
+            readme
+                .lines()
+                .any(|l| l.starts_with(&format!("| {key} |")) && l.contains(&want)),
+            "{key}: {want}"
+        );
+    }
+}
