@@ -514,15 +514,17 @@ mod tests {
     }
 
     #[test]
-    fn schema_bounds_contain_every_drives_range() {
-        assert!(schema::INERTIA.0 > 0.0 && schema::INERTIA.1.is_finite());
-        assert!(schema::VALUE.is_finite() && schema::RATE_OF_RATE.is_finite());
-        assert!(schema::TI.0 > 0.0 && schema::TI.1.is_finite());
-        assert!(schema::KW.is_finite());
-        // The reproducers of the issue lie outside even the widest bounds.
-        assert!(1e154 > schema::KW);
-        assert!(1e-300 < schema::TI.0);
-        assert!(1e98 > schema::VISCOUS_ANY);
-        assert!(1e308 > schema::TORQUE_ANY);
+    fn schema_bounds_are_finite_and_exclude_the_reproducers() {
+        const {
+            assert!(schema::INERTIA.0 > 0.0 && schema::INERTIA.1.is_finite());
+            assert!(schema::VALUE.is_finite() && schema::RATE_OF_RATE.is_finite());
+            assert!(schema::TI.0 > 0.0 && schema::TI.1.is_finite());
+            assert!(schema::KW.is_finite());
+            // The reproducers of issue 8 lie outside even the widest bounds.
+            assert!(1e154 > schema::KW);
+            assert!(1e-300 < schema::TI.0);
+            assert!(1e98 > schema::VISCOUS_ANY);
+            assert!(1e308 > schema::TORQUE_ANY);
+        }
     }
 }

@@ -1405,10 +1405,8 @@ fn implausible_values_exit_2_and_write_nothing() {
         ),
         // The overflowing ISE: a constant reference of 1e160 with a torque limit.
         (
-            GOOD.replace("tm = 0.1", "tm = 0.1\ntorque_limit = 1.0").replace(
-                "amplitude = 0.001",
-                "shape = \"constant\"\nvalue = 1e160",
-            ),
+            GOOD.replace("tm = 0.1", "tm = 0.1\ntorque_limit = 1.0")
+                .replace("amplitude = 0.001", "shape = \"constant\"\nvalue = 1e160"),
             "reference.value must be in [-20, 20] p.u. position",
         ),
     ];
@@ -1431,7 +1429,13 @@ fn a_table_file_is_read_with_a_size_cap() {
         "shape = \"table\"\nfile = \"/dev/zero\"",
     );
     let t = std::time::Instant::now();
-    assert_bad(&text, &["reference.file: cannot read /dev/zero", "larger than 16 MiB"]);
+    assert_bad(
+        &text,
+        &[
+            "reference.file: cannot read /dev/zero",
+            "larger than 16 MiB",
+        ],
+    );
     assert!(t.elapsed().as_secs() < 20);
     let tmp = tempfile::tempdir().unwrap();
     assert_refused(
@@ -1447,7 +1451,13 @@ fn a_table_file_is_read_with_a_size_cap() {
 fn exit_code_does_not_depend_on_the_order_of_structures() {
     let tmp = tempfile::tempdir().unwrap();
     let rows: String = (0..3000)
-        .map(|i| format!("{:e},{}\n", i as f64 * 1e-7, if i % 2 == 0 { -0.5 } else { 0.5 }))
+        .map(|i| {
+            format!(
+                "{:e},{}\n",
+                i as f64 * 1e-7,
+                if i % 2 == 0 { -0.5 } else { 0.5 }
+            )
+        })
         .collect();
     write(tmp.path(), "load.csv", &rows);
     let load = "[load]\nshape = \"table\"\nfile = \"load.csv\"\n";
@@ -1457,16 +1467,30 @@ fn exit_code_does_not_depend_on_the_order_of_structures() {
     // A alone: its run fails (exit 1); `design` has nothing to object to.
     let f = write(tmp.path(), "a.toml", &format!("{head}{load}{a}"));
     let out = tmp.path().join("o");
-    let o = bin().arg("simulate").arg(&f).arg("--out").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(!out.exists());
     bin().arg("design").arg(&f).assert().success();
     for (i, body) in [format!("{a}{b}"), format!("{b}{a}")].iter().enumerate() {
-        let f = write(tmp.path(), &format!("ab{i}.toml"), &format!("{head}{load}{body}"));
+        let f = write(
+            tmp.path(),
+            &format!("ab{i}.toml"),
+            &format!("{head}{load}{body}"),
+        );
         let want = ["structure \"B\"", "design impossible"];
         assert_refused(bin().arg("design").arg(&f), tmp.path(), &want);
         for cmd in ["simulate", "compare"] {
-            assert_refused(bin().arg(cmd).arg(&f).arg("--out").arg(&out), tmp.path(), &want);
+            assert_refused(
+                bin().arg(cmd).arg(&f).arg("--out").arg(&out),
+                tmp.path(),
+                &want,
+            );
         }
     }
     // Across files of one comparison too.

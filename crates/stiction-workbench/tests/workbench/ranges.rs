@@ -757,10 +757,9 @@ fn the_schema_bounds_every_number() {
 #[test]
 fn the_readme_tables_give_the_codes_ranges() {
     use stiction_workbench::ranges::{self, Range};
-    let readme = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
-    )
-    .unwrap();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
     // The README's number style: plain in [0.01, 1000), exponent form otherwise.
     let n = |x: f64| {
         if x == 0.0 || (0.01..1000.0).contains(&x.abs()) {
