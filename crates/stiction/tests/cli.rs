@@ -1538,4 +1538,26 @@ fn bad_names_exit_2_and_write_nothing() {
             assert_refused(bin().arg(cmd).arg(&f).arg("--out").arg(&out), root, &[want]);
         }
     }
+    // Two scenarios without ASCII letters or digits no longer collide in a hidden `.svg`: each is
+    // refused by itself.
+    let a = write(
+        root,
+        "a.toml",
+        &GOOD.replace("name = \"t\"", "name = \"名前\""),
+    );
+    let b = write(
+        root,
+        "b.toml",
+        &GOOD.replace("name = \"t\"", "name = \"-\""),
+    );
+    assert_refused(
+        bin()
+            .arg("compare")
+            .arg(&a)
+            .arg(&b)
+            .arg("--out")
+            .arg(root.join("o")),
+        root,
+        &["a.toml: name must be a name with an ASCII letter or digit"],
+    );
 }
