@@ -1203,8 +1203,8 @@ fn position_like_is_offset_invariant_in_speed_mode() {
 /// The fixtures used by the proptest and the benchmark are sane closed loops: on the rigid plant
 /// with a load 0.1, each settles (position mode: on the position reference, speed mode: on the
 /// speed reference 0.01) with the torque reference equal to the load, to 1e-9 after 2000 samples
-/// (all their modes decay faster than 0.985^k). And B with (8) at Km = 1 diverges, as issue 3
-/// says of the exact sampled loop.
+/// (all their modes decay faster than 0.985^k). And B with (8) at Km = 1 diverges, as the analysis
+/// of the exact sampled loop shows.
 #[test]
 fn fixture_structures_settle() {
     for position in [false, true] {

@@ -134,6 +134,15 @@ impl Metrics {
             .and_then(|(_, v)| v)
     }
 
+    /// The name of the first metric that is not finite (an overflow), if any. A run with one is a
+    /// failed run ([`crate::ScenarioError::Metric`]): no output ever shows it.
+    pub fn non_finite(&self) -> Option<&'static str> {
+        self.fields()
+            .into_iter()
+            .find(|(_, v)| v.is_some_and(|v| !v.is_finite()))
+            .map(|(k, _)| k)
+    }
+
     /// Names and values of every scalar metric, in a fixed order (for tables, JSON, CSV).
     /// Limit-cycle figures appear as `limit_cycle_amplitude` and `limit_cycle_period`.
     pub fn fields(&self) -> Vec<(&'static str, Option<f64>)> {
@@ -445,6 +454,23 @@ mod tests {
             stick_speed: DEFAULT_STICK_SPEED,
             tb: 1.0,
         }
+    }
+
+    /// A metric that overflows is reported by name (the run then fails, see
+    /// `ScenarioError::Metric`); finite metrics report none.
+    #[test]
+    fn a_non_finite_metric_is_named() {
+        let n = 100;
+        let tr = trace(1e-3, &vec![1e160; n], &vec![0.0; n], &vec![false; n]);
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.05));
+        assert!(m.iae.is_finite());
+        assert_eq!(m.ise, f64::INFINITY);
+        assert_eq!(m.non_finite(), Some("ise"));
+        let tr = trace(1e-3, &vec![1.0; n], &vec![0.0; n], &vec![false; n]);
+        assert_eq!(
+            compute(&tr, &cfg(LoopMode::Position, 0.05)).non_finite(),
+            None
+        );
     }
 
     #[test]

@@ -12,8 +12,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use progress::run_all_with;
-use stiction_workbench::{Failure, Scenario, StructureResult, export, input, slug, study};
+use progress::run_prepared;
+use stiction_workbench::{Failure, Scenario, StructureResult, export, input, prepare, slug, study};
 
 #[derive(Parser)]
 #[command(
@@ -262,8 +262,10 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
         force,
         inputs: &inputs,
     };
-    // The CSVs are streamed into the output folder as the runs finish; each run then keeps only
-    // a trace reduced to what the figure shows.
+    // Every bad input (designs included) is found before the output folder is touched. The CSVs
+    // are then streamed into it as the runs finish; each run keeps only a trace reduced to what
+    // the figure shows.
+    let prepared = prepare(vec![sc])?;
     let staging = dest.begin()?;
     let finish = |sc: &Scenario, mut r: StructureResult| {
         staging.stream(&format!("{}.csv", slug(&r.run.structure)), |w| {
@@ -274,7 +276,7 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
         }
         Ok(r)
     };
-    let results = run_all_with(vec![sc], &finish)?;
+    let results = run_prepared(prepared, &finish)?;
     let sr = &results[0];
     let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
     staging.stream("metrics.json", |w| {
@@ -310,26 +312,15 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
         inputs: &inputs,
     };
     dest.check()?;
-    for (i, a) in scenarios.iter().enumerate() {
-        if let Some(b) = scenarios[..i]
-            .iter()
-            .find(|b| slug(&b.name) == slug(&a.name))
-        {
-            return Err(Failure::Input(format!(
-                "scenarios \"{}\" and \"{}\" have the same file name {}.svg: give them distinct names",
-                b.name,
-                a.name,
-                slug(&a.name)
-            )));
-        }
-    }
+    // Every bad input (names, designs) is found before any run starts.
+    let prepared = prepare(scenarios)?;
     let reduce = |sc: &Scenario, mut r: StructureResult| {
         if let Some(small) = plot::reduce(sc, &r.run.trace) {
             r.run.trace = small;
         }
         Ok(r)
     };
-    let results = run_all_with(scenarios, &reduce)?;
+    let results = run_prepared(prepared, &reduce)?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;
     let svgs: Vec<String> = results

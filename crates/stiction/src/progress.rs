@@ -6,14 +6,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use stiction_workbench::{Failure, Finish, Scenario, ScenarioResult, run_all_with as run};
+use stiction_workbench::{Failure, Finish, Prepared, ScenarioResult, run_prepared as run};
 
-/// [`stiction_workbench::run_all_with`] with the progress bar.
-pub fn run_all_with(
-    scenarios: Vec<Scenario>,
+/// [`stiction_workbench::run_prepared`] with the progress bar.
+pub fn run_prepared(
+    prepared: Prepared,
     finish: &Finish<'_>,
 ) -> Result<Vec<ScenarioResult>, Failure> {
-    let total: usize = scenarios.iter().map(|s| s.structures.len()).sum();
+    let total: usize = prepared
+        .scenarios()
+        .iter()
+        .map(|s| s.structures.len())
+        .sum();
     let pb = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
     if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
         pb.set_style(style);
@@ -32,7 +36,7 @@ pub fn run_all_with(
         }
         pb.inc(1);
     };
-    let r = run(scenarios, &progress, finish);
+    let r = run(prepared, &progress, finish);
     pb.finish_and_clear();
     r
 }

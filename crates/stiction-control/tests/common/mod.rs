@@ -460,7 +460,7 @@ pub fn structures<F: Real>(
                 limit,
             ),
         ),
-        // (8) at Km = 1 is unstable as an exact sampled loop (issue 3); Km = 0.2 is not.
+        // (8) at Km = 1 is unstable as an exact sampled loop; Km = 0.2 is not.
         (
             "B-difference",
             cascade(d, position, 0.2, ts, Some(difference(d)), None, limit),
