@@ -120,6 +120,23 @@ pub enum SlipIntegrator {
 }
 
 /// The method of one slip step.
+/// The constant input of one slip interval: the integrator, the torque reference `u` held over
+/// it, and the direction of slip (`+1` forward, `-1` backward, `0` free).
+#[derive(Clone, Copy, Debug)]
+struct Slip {
+    method: SlipStep,
+    u: f64,
+    dir: f64,
+}
+
+/// Where a step starts: the time, the state `(m1, w, a)` and its derivative there.
+#[derive(Clone, Copy, Debug)]
+struct StepStart<'a> {
+    t: f64,
+    y: &'a [f64; 3],
+    f: &'a [f64; 3],
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SlipStep {
     /// Dormand-Prince 5(4) on `(m1, w, a)`.
@@ -718,22 +735,12 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     ///
     /// has no `1/Tei` rate (the current loop only shifts the friction's and cogging's arguments by
     /// at most `|d| Tei/TM`), by Dormand-Prince 5(4) or RODAS4 (Jacobian at the step start).
-    #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn slip_step(
-        &self,
-        method: SlipStep,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y: &[f64; 3],
-        f0: &[f64; 3],
-        h: f64,
-    ) -> Option<ode::StepOut<3>> {
-        if method == SlipStep::Explicit {
-            Some(self.explicit_step(u, dir, t, y, f0, h))
+    fn slip_step(&self, s: Slip, from: StepStart<'_>, h: f64) -> Option<ode::StepOut<3>> {
+        if s.method == SlipStep::Explicit {
+            Some(self.explicit_step(s, from, h))
         } else {
-            self.split_step(method == SlipStep::SplitImplicit, u, dir, t, y, f0, h)
+            self.split_step(s, from, h)
         }
     }
 
@@ -741,31 +748,16 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// stage ([`SlipRhs`]: a closure there ends up called per stage, about 20 % more
     /// instructions on the benches).
     #[inline]
-    fn explicit_step(
-        &self,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y: &[f64; 3],
-        f0: &[f64; 3],
-        h: f64,
-    ) -> ode::StepOut<3> {
+    fn explicit_step(&self, s: Slip, from: StepStart<'_>, h: f64) -> ode::StepOut<3> {
+        let (Slip { u, dir, .. }, StepStart { t, y, f: f0 }) = (s, from);
         ode::dopri5(&mut SlipRhs { hy: self, u, dir }, t, y, f0, h)
     }
 
     /// The split slip step of [`Hybrid::slip_step`] (`implicit`: RODAS4 on the mechanics).
-    #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn split_step(
-        &self,
-        implicit: bool,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y: &[f64; 3],
-        f0: &[f64; 3],
-        h: f64,
-    ) -> Option<ode::StepOut<3>> {
+    fn split_step(&self, s: Slip, from: StepStart<'_>, h: f64) -> Option<ode::StepOut<3>> {
+        let implicit = s.method == SlipStep::SplitImplicit;
+        let (Slip { u, dir, .. }, StepStart { t, y, f: f0 }) = (s, from);
         let (tei, inv_tei, inv_tm, inv_tb) =
             (self.plant.tei, self.inv_tei, self.inv_tm, self.inv_tb);
         let d = y[0] - u;
@@ -831,19 +823,9 @@ impl<'p, F: Friction> Hybrid<'p, F> {
 
     /// [`Hybrid::slip_step`] for the event searches: a singular RODAS4 matrix (at one exact `h`)
     /// gives a NaN state, which ends the run with [`SimError::NonFinite`] instead of a panic.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn slip_eval(
-        &self,
-        method: SlipStep,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y: &[f64; 3],
-        f0: &[f64; 3],
-        h: f64,
-    ) -> ([f64; 3], [f64; 3]) {
-        match self.slip_step(method, u, dir, t, y, f0, h) {
+    fn slip_eval(&self, s: Slip, from: StepStart<'_>, h: f64) -> ([f64; 3], [f64; 3]) {
+        match self.slip_step(s, from, h) {
             Some(out) => (out.y, out.f),
             None => ([f64::NAN; 3], [f64::NAN; 3]),
         }
@@ -867,8 +849,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             let stiff = method != SlipStep::Explicit;
             let out = if stiff {
                 self.spend(WorkKind::StiffSlip, 1, t)?;
-                let implicit = method == SlipStep::SplitImplicit;
-                let Some(out) = self.split_step(implicit, u, dir, t, &y, &f0, h) else {
+                let from = StepStart { t, y: &y, f: &f0 };
+                let Some(out) = self.split_step(Slip { method, u, dir }, from, h) else {
                     self.h = h * 0.5;
                     self.rejected += 1;
                     continue;
@@ -876,7 +858,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 out
             } else {
                 self.spend(WorkKind::Slip, 1, t)?;
-                self.explicit_step(u, dir, t, &y, &f0, h)
+                self.explicit_step(Slip { method, u, dir }, StepStart { t, y: &y, f: &f0 }, h)
             };
             let err = self.error_norm(&y, &out.y, &out.err);
             if self.cfg.fixed_step.is_none() {
@@ -926,14 +908,23 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     Some((h, out.y))
                 } else if dir * f0[1] < 0.0 && dir * out.f[1] > 0.0 {
                     self.dip_below_zero(
-                        method, u, dir, t, &y, &f0, h, out.y[1], out.f[1], &mut evals,
+                        Slip { method, u, dir },
+                        StepStart { t, y: &y, f: &f0 },
+                        h,
+                        (out.y[1], out.f[1]),
+                        &mut evals,
                     )
                 } else {
                     None
                 };
                 if let Some((h_hit, y_hit)) = hit {
-                    let (tau, ye) = self
-                        .locate_zero_speed(method, u, dir, t, &y, &f0, h_hit, &y_hit, &mut evals);
+                    let (tau, ye) = self.locate_zero_speed(
+                        Slip { method, u, dir },
+                        StepStart { t, y: &y, f: &f0 },
+                        h_hit,
+                        &y_hit,
+                        &mut evals,
+                    );
                     self.spend(WorkKind::Events, evals, t)?;
                     let te = if tau >= h { t + h } else { t + tau };
                     self.zero_speed(s, te, ye[0], ye[2])?;
@@ -981,20 +972,16 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// above 0 (`phi(tau) - 2 |phi'(tau)| bracket > 0`), the bracket is below `1e-9 h`, or after 40
     /// evaluations. A dip deeper than the local error is found; a touch of 0 within rounding may
     /// not be.
-    #[allow(clippy::too_many_arguments)]
     fn dip_below_zero(
         &self,
-        method: SlipStep,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y0: &[f64; 3],
-        f0: &[f64; 3],
+        s: Slip,
+        from: StepStart<'_>,
         h: f64,
-        w1: f64,
-        wdot1: f64,
+        end: (f64, f64),
         evals: &mut u64,
     ) -> Option<(f64, [f64; 3])> {
+        let (dir, StepStart { y: y0, f: f0, .. }) = (s.dir, from);
+        let (w1, wdot1) = end;
         let (p0, p1) = (dir * y0[1], dir * w1);
         let (mut d_lo, mut d_hi) = (dir * f0[1], dir * wdot1);
         // Hermite cubic on s in [0, 1]: p'(s) = a s^2 + b s + c, p'(0) < 0 < p'(1): one root inside.
@@ -1027,7 +1014,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                 tau = 0.5 * (lo + hi);
             }
             *evals += 1;
-            let (y_tau, f_tau) = self.slip_eval(method, u, dir, t, y0, f0, tau);
+            let (y_tau, f_tau) = self.slip_eval(s, from, tau);
             let phi = dir * y_tau[1];
             if phi <= 0.0 || phi.is_nan() {
                 return Some((tau, y_tau));
@@ -1059,19 +1046,15 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// Finds the first `tau` in `(0, h]` where `dir * w` reaches 0, by safeguarded Newton iteration on
     /// the integrated solution (each evaluation a single DOPRI step of size `tau` from the step start),
     /// to a bracket width of `event_tolerance`. Returns `tau` and the state there.
-    #[allow(clippy::too_many_arguments)]
     fn locate_zero_speed(
         &self,
-        method: SlipStep,
-        u: f64,
-        dir: f64,
-        t: f64,
-        y0: &[f64; 3],
-        f0: &[f64; 3],
+        s: Slip,
+        from: StepStart<'_>,
         h: f64,
         y1: &[f64; 3],
         evals: &mut u64,
     ) -> (f64, [f64; 3]) {
+        let (dir, StepStart { y: y0, .. }) = (s.dir, from);
         let phi0 = dir * y0[1];
         let phi1 = dir * y1[1];
         // secant start (phi0 >= 0 >= phi1)
@@ -1083,7 +1066,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y_hi = *y1;
         let tau = bracketed_newton(
             |tau| {
-                let (y_tau, f_tau) = self.slip_eval(method, u, dir, t, y0, f0, tau);
+                let (y_tau, f_tau) = self.slip_eval(s, from, tau);
                 (dir * y_tau[1], dir * f_tau[1], y_tau)
             },
             0.0,
