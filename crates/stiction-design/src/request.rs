@@ -246,22 +246,16 @@ pub fn check_options(req: &DesignRequest) -> Result<(), DesignError> {
         ("tf1", req.tf1),
         ("tf2", req.tf2),
         ("teo", req.teo),
+        ("te", req.te),
+        ("output_limit", req.output_limit),
+        ("output_gain", req.output_gain),
     ] {
         if let Some(v) = v {
             positive(field, v)?;
         }
     }
-    if let Some(v) = req.te {
-        positive("te", v)?;
-    }
     if let Some(v) = req.km {
         finite("km", v)?;
-    }
-    if let Some(v) = req.output_limit {
-        positive("output_limit", v)?;
-    }
-    if let Some(v) = req.output_gain {
-        positive("output_gain", v)?;
     }
     if let Some(f) = &req.speed_filter {
         f.validate()?;

@@ -235,6 +235,13 @@ struct RawStructure {
     injected: Option<RawSignal>,
 }
 
+impl RawStructure {
+    /// `ti`, `kw` or `ka` given: the drive's own gains instead of a design.
+    fn has_explicit_gains(&self) -> bool {
+        self.ti.is_some() || self.kw.is_some() || self.ka.is_some()
+    }
+}
+
 /// Levenshtein distance (for "did you mean").
 fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
@@ -553,7 +560,7 @@ fn output_stage(
     units: &Units,
     torque_limit: Option<f64>,
 ) -> Result<(Option<f64>, Option<f64>), InputError> {
-    let explicit = s.ti.is_some() || s.kw.is_some() || s.ka.is_some();
+    let explicit = s.has_explicit_gains();
     let g = match s.output_gain {
         Some(g) => {
             let unit = if units.is_per_unit() {
@@ -661,7 +668,7 @@ fn request(
         }
         req.optimum = Some(opt);
     }
-    let explicit = s.ti.is_some() || s.kw.is_some() || s.ka.is_some();
+    let explicit = s.has_explicit_gains();
     if !explicit && form != SpeedControllerForm::Ip {
         return Err(bad(format!(
             "{p}.speed_controller = \"{}\" needs explicit gains (kw{}{}): the damping-optimum \

@@ -267,14 +267,11 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
     // the figure shows.
     let prepared = prepare(vec![sc])?;
     let staging = dest.begin()?;
-    let finish = |sc: &Scenario, mut r: StructureResult| {
+    let finish = |sc: &Scenario, r: StructureResult| {
         staging.stream(&format!("{}.csv", slug(&r.run.structure)), |w| {
             export::write_csv(w, sc, &r)
         })?;
-        if let Some(small) = plot::reduce(sc, &r.run.trace) {
-            r.run.trace = small;
-        }
-        Ok(r)
+        Ok(plot::keep_for_plot(sc, r))
     };
     let results = run_prepared(prepared, &finish)?;
     let sr = &results[0];
@@ -314,13 +311,7 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
     dest.check()?;
     // Every bad input (names, designs) is found before any run starts.
     let prepared = prepare(scenarios)?;
-    let reduce = |sc: &Scenario, mut r: StructureResult| {
-        if let Some(small) = plot::reduce(sc, &r.run.trace) {
-            r.run.trace = small;
-        }
-        Ok(r)
-    };
-    let results = run_prepared(prepared, &reduce)?;
+    let results = run_prepared(prepared, &|sc, r| Ok(plot::keep_for_plot(sc, r)))?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;
     let svgs: Vec<String> = results

@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 use stiction_design::LoopMode;
 use stiction_sim::Trace;
-use stiction_workbench::Scenario;
+use stiction_workbench::{Scenario, StructureResult};
 
 use stiction_workbench::ScenarioResult;
 
@@ -231,7 +231,7 @@ pub const PLOT_SAMPLES: usize = 40_000;
 /// the run, and of the zoom window, the first sample and the samples where a plotted signal
 /// (reference, position, speed, torque reference, friction) has its minimum or maximum. The
 /// min/max decimation of the figures then finds the same peaks. `None` for a short run.
-pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
+fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
     let n = tr.len();
     if n <= PLOT_SAMPLES {
         return None;
@@ -310,6 +310,15 @@ pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
         stiff_slip_steps: tr.stiff_slip_steps,
         work: tr.work,
     })
+}
+
+/// A finished run as the figures need it: its trace [`reduce`]d when it is long (metrics and CSV
+/// come from the full trace before).
+pub fn keep_for_plot(sc: &Scenario, mut r: StructureResult) -> StructureResult {
+    if let Some(small) = reduce(sc, &r.run.trace) {
+        r.run.trace = small;
+    }
+    r
 }
 
 /// The figure of one scenario (all structures overlaid), as an SVG document.

@@ -100,8 +100,10 @@ proptest! {
     /// Two independent integrators of the same hybrid system: the closed-form slip (affine friction,
     /// no cogging) and DOPRI5 at rtol 1e-12 (forced by a zero-amplitude cogging), under random ZOH
     /// torques, Coulomb/Karnopp parameters, loads and initial speeds. Tolerance 1e-9 of the speed and
-    /// position scales: the DOPRI5 local error at rtol 1e-12 accumulated over 40 intervals, plus event
-    /// times that agree to 1e-12 s.
+    /// position scales: the DOPRI5 local error at rtol 1e-12 accumulated over 40 intervals; plus, for
+    /// the position, event times that agree to 1e-12 s, each worth up to 1e-12 s times the largest
+    /// speed (TB = 1), over at most 10 events (a drive that barely moves has a position scale so small
+    /// that this absolute part dominates).
     #[test]
     fn closed_form_and_runge_kutta_agree(
         ms in 0.02f64..0.2,
@@ -134,7 +136,10 @@ proptest! {
             wmax = wmax.max(s1.w.abs());
             prop_assert!((s1.m1 - s2.m1).abs() <= 1e-12 * (1.0 + s1.m1.abs()));
         }
-        prop_assert!(da <= 1e-9 * amax, "position differs by {da:e} (scale {amax:e})");
+        prop_assert!(
+            da <= 1e-9 * amax + 1e-11 * wmax,
+            "position differs by {da:e} (scale {amax:e}, speed scale {wmax:e})"
+        );
         prop_assert!(dw <= 1e-9 * wmax, "speed differs by {dw:e} (scale {wmax:e})");
     }
 }
