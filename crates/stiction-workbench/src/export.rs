@@ -360,3 +360,51 @@ pub fn metric_label(sc: &Scenario, name: &str, label: &str) -> String {
         None => label.to_string(),
     }
 }
+
+/// Columns of a synthesized lab record ([`write_record_csv`]).
+pub const RECORD_COLUMNS: [&str; 7] = [
+    "t",
+    "reference",
+    "position",
+    "control",
+    "injected",
+    "speed",
+    "friction",
+];
+
+/// Writes structure `i`'s run as a lab record would log it: `t` (s), `reference` (position or
+/// speed unit), `position` (as measured: encoder quantum and noise), `control` (what was applied,
+/// controller output plus injected, in controller units), `injected` (controller units), and two
+/// columns a lab does not have, the true `speed` and `friction` (for checking an
+/// identification). A record of an experiment that never happened: the input of
+/// `stiction identify` and `stiction replay` before the drive is in the lab.
+pub fn write_record_csv<W: std::io::Write>(
+    w: &mut W,
+    sc: &Scenario,
+    i: usize,
+    r: &StructureResult,
+) -> std::io::Result<()> {
+    let tr = &r.run.trace;
+    let nc = tr.channel_names.len();
+    let j = tr.channel_names.iter().position(|n| *n == "output");
+    // The trace's controller channels are in the file's torque unit: back to controller units.
+    let g = r.run.design.request.output_gain.unwrap_or(1.0) * sc.units.torque_out();
+    let injected = sc.structures[i].injected.as_ref();
+    writeln!(w, "{}", RECORD_COLUMNS.join(","))?;
+    for k in 0..tr.len() {
+        let inj = injected.map_or(0.0, |s| s.value(tr.t[k]));
+        let u = j.map_or(0.0, |j| tr.channels[k * nc + j] / g);
+        writeln!(
+            w,
+            "{},{},{},{},{},{},{}",
+            Num(tr.t[k]),
+            Num(tr.reference[k]),
+            Num(tr.position_measured[k]),
+            Num(-((-u) - inj)),
+            Num(inj),
+            Num(tr.speed[k]),
+            Num(tr.friction[k]),
+        )?;
+    }
+    Ok(())
+}

@@ -21,7 +21,10 @@ use crate::ranges::{self, schema as sb};
 use crate::scenario::{Scenario, StructureSpec};
 use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
 
+mod experiment;
 mod plausible;
+
+pub use experiment::{controller_request, experiment_schema, load_experiment};
 
 /// Bad input: the message says which key, which constraint, and where (a front end reports it
 /// as bad input: exit code 2 on the command line).
@@ -57,8 +60,60 @@ struct RawScenario {
     cogging: Option<RawCogging>,
     metrics: Option<RawMetrics>,
     units: Option<RawUnits>,
+    /// A drive model file (`stiction identify` writes one), relative to this file: its
+    /// `[units]`, `[drive]`, `[friction]` and `[load]` apply where this file does not give them.
+    model: Option<String>,
     #[serde(default, rename = "structure")]
     structures: Vec<RawStructure>,
+}
+
+/// A drive model file: the `[units]`, `[drive]`, `[friction]` and `[load]` tables of a scenario
+/// (what `stiction identify` writes as `model.toml`).
+#[derive(Deserialize, JsonSchema, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: Option<String>,
+    description: Option<String>,
+    units: Option<RawUnits>,
+    #[serde(default)]
+    drive: RawDrive,
+    friction: Option<RawFriction>,
+    load: Option<RawSignal>,
+}
+
+/// Fills every key of `dst` that is absent from `src` (a scenario's `[drive]` over its model's).
+macro_rules! fill_absent {
+    ($dst:expr, $src:expr; $($f:ident),* $(,)?) => {
+        $( if $dst.$f.is_none() { $dst.$f = $src.$f.take(); } )*
+    };
+}
+
+impl RawScenario {
+    /// Takes the model's tables where this scenario has none, and its `[drive]` keys where this
+    /// scenario's `[drive]` does not give them. `[units]` only from the model: the model's values
+    /// are in its units.
+    fn merge_model(&mut self, model: RawModel, model_path: &str) -> Result<(), InputError> {
+        if self.units.is_some() && model.units.is_some() {
+            return Err(bad(format!(
+                "[units] is given both here and by the model file {model_path}; the model's \
+                 values are in its own units, so remove [units] here"
+            )));
+        }
+        if self.units.is_none() {
+            self.units = model.units;
+        }
+        let mut m = model.drive;
+        fill_absent!(self.drive, m; tm, tb, tei, sample_time, torque_limit, encoder_resolution,
+            noise, seed, tm_error, computation_delay, inertia, rated_torque, rated_speed,
+            peak_torque, encoder_counts, mass, rated_force, force_limit);
+        if self.friction.is_none() {
+            self.friction = model.friction;
+        }
+        if self.load.is_none() {
+            self.load = model.load;
+        }
+        Ok(())
+    }
 }
 
 /// `[drive]`: per-unit (`tm`, `tb`), the per-unit physical-units form (`inertia`,
@@ -345,21 +400,30 @@ fn require(field: &str, v: Option<f64>, what: &str) -> Result<f64, InputError> {
     v.ok_or_else(|| bad(format!("{field} is required for {what}")))
 }
 
-/// Reads a text file of at most [`ranges::MAX_FILE_BYTES`] bytes: never more than that is read
-/// (a device such as `/dev/zero` or a huge file is refused without exhausting memory).
-fn read_capped(path: &Path) -> Result<String, String> {
+/// Reads a file of at most `cap` bytes, `Ok(None)` if it holds more: a regular file larger than
+/// `cap` is refused by its size, and never more than `cap + 1` bytes are read (a device such as
+/// `/dev/zero` or a growing file is refused without exhausting memory).
+pub(crate) fn read_bytes_capped(path: &Path, cap: u64) -> std::io::Result<Option<Vec<u8>>> {
     use std::io::Read;
-    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mut buf = Vec::new();
-    f.take(ranges::MAX_FILE_BYTES + 1)
-        .read_to_end(&mut buf)
-        .map_err(|e| e.to_string())?;
-    if buf.len() as u64 > ranges::MAX_FILE_BYTES {
-        return Err(format!(
-            "larger than {} MiB (the most a scenario or table file may hold)",
-            ranges::MAX_FILE_BYTES >> 20
-        ));
+    let f = std::fs::File::open(path)?;
+    if f.metadata().is_ok_and(|m| m.is_file() && m.len() > cap) {
+        return Ok(None);
     }
+    let mut buf = Vec::new();
+    f.take(cap + 1).read_to_end(&mut buf)?;
+    Ok((buf.len() as u64 <= cap).then_some(buf))
+}
+
+/// Reads a text file of at most [`ranges::MAX_FILE_BYTES`] bytes (as [`read_bytes_capped`]).
+fn read_capped(path: &Path) -> Result<String, String> {
+    let buf = read_bytes_capped(path, ranges::MAX_FILE_BYTES)
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| {
+            format!(
+                "larger than {} MiB (the most a scenario or table file may hold)",
+                ranges::MAX_FILE_BYTES >> 20
+            )
+        })?;
     String::from_utf8(buf).map_err(|e| format!("not UTF-8 text: {e}"))
 }
 
@@ -369,11 +433,14 @@ fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
     let text = read_capped(path)
         .map_err(|e| bad(format!("{field}: cannot read {}: {e}", path.display())))?;
     let mut out = Vec::new();
+    let mut first = true;
     for (i, line) in text.lines().enumerate() {
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
         }
+        // The first line that is not a comment may be a header.
+        let header_allowed = std::mem::replace(&mut first, false);
         if out.len() == ranges::MAX_TABLE_ROWS {
             return Err(bad(format!(
                 "{field}: {} has more than {} rows (the most a table may hold)",
@@ -389,7 +456,7 @@ fn read_table(field: &str, path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
             cols.get(1).and_then(|s| parse(s)),
         ) {
             (2, Some(t), Some(v)) => out.push((t, v)),
-            _ if out.is_empty() && i == 0 => {} // header
+            _ if header_allowed => {} // header
             _ => {
                 return Err(bad(format!(
                     "{field}: {} line {}: expected two finite numbers `time,value`, got `{l}`",
@@ -815,7 +882,69 @@ fn parse_collecting(
             serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, &e)))?
         }
     };
-    convert(&raw, base, sources).map_err(|e| bad(format!("{path_label}: {}", e.0)))
+    let mut raw = raw;
+    let model_note = match raw.model.take() {
+        Some(m) => {
+            let p = match base {
+                Some(b) => b.join(&m),
+                None => PathBuf::from(&m),
+            };
+            let label = p.display().to_string();
+            let model = read_model(&p)?;
+            sources.push(p);
+            raw.merge_model(model, &label)
+                .map_err(|e| bad(format!("{path_label}: {}", e.0)))?;
+            format!(" (with the drive model {label})")
+        }
+        None => String::new(),
+    };
+    convert(&raw, base, sources).map_err(|e| bad(format!("{path_label}: {}{model_note}", e.0)))
+}
+
+fn read_model(path: &Path) -> Result<RawModel, InputError> {
+    let label = path.display().to_string();
+    let src = read_capped(path).map_err(|e| bad(format!("cannot read model file {label}: {e}")))?;
+    toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e)))
+}
+
+/// Reads and validates a drive model file (as [`parse_model`]).
+pub fn load_model(path: &Path) -> Result<crate::model::DriveModel, InputError> {
+    let label = path.display().to_string();
+    let src = read_capped(path).map_err(|e| bad(format!("cannot read model file {label}: {e}")))?;
+    parse_model(&label, &src)
+}
+
+/// A drive model file's text on its own: the scenario it describes with a constant zero
+/// reference, validated as every scenario is (keys, constraints, plausibility ranges), so a model
+/// that loads here also loads as the drive of a scenario.
+pub fn parse_model(label: &str, src: &str) -> Result<crate::model::DriveModel, InputError> {
+    let m: RawModel = toml::from_str(src).map_err(|e| bad(describe_toml_error(label, src, &e)))?;
+    let raw = RawScenario {
+        name: m.name.clone().unwrap_or_else(|| "model".into()),
+        duration: 1.0,
+        description: m.description.clone(),
+        reference: RawSignal {
+            shape: Some("constant".into()),
+            value: Some(0.0),
+            ..RawSignal::default()
+        },
+        units: m.units,
+        drive: m.drive,
+        friction: m.friction,
+        load: m.load,
+        ..RawScenario::default()
+    };
+    if let Some(l) = &raw.load
+        && l.shape.as_deref() != Some("constant")
+    {
+        return Err(bad(format!(
+            "{label}: load.shape must be \"constant\" in a drive model (a constant offset \
+                 such as gravity), got \"{}\"",
+            l.shape.as_deref().unwrap_or("step")
+        )));
+    }
+    let sc = convert(&raw, None, &mut Vec::new()).map_err(|e| bad(format!("{label}: {}", e.0)))?;
+    Ok(crate::model::DriveModel::from_scenario(&sc))
 }
 
 /// The JSON Schema (draft 2020-12) of the scenario format, generated from the raw types: what an

@@ -2,11 +2,17 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod experiment;
 pub mod export;
+pub mod identified;
+pub mod identify;
 pub mod input;
 pub mod message;
 pub mod metrics;
+pub mod model;
 pub mod ranges;
+pub mod record;
+pub mod replay;
 pub mod run;
 pub mod scenario;
 pub mod study;
@@ -14,6 +20,7 @@ pub mod units;
 
 pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
 pub use metrics::{Metrics, MetricsConfig};
+pub use record::{Record, RecordError, RecordFormat, RecordRequest};
 pub use run::{
     Failure, Finish, Prepared, ScenarioResult, StructureResult, prepare, run_all,
     run_all_with_progress, run_prepared,

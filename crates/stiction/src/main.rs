@@ -1,6 +1,7 @@
 //! `stiction`: design, analysis, simulation and comparison of friction compensation in servo
 //! drives. See the repository README for the scenario file format, the commands and the metrics.
 
+mod lab;
 mod output;
 mod plot;
 mod progress;
@@ -79,9 +80,62 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Every structure of a scenario run as a lab record would log it: DIR/<structure>.csv
+    /// (t, reference, position as measured, control and injected in controller units).
+    #[command(after_help = "Example:\n  stiction record examples/axis/lab.toml --out records")]
+    Record {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Output directory (replaced atomically, as for simulate).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Simulate a recorded experiment with a drive model and compare: DIR/replay.json (relative
+    /// errors), DIR/replay.csv, DIR/replay.svg.
+    #[command(
+        after_help = "Example:\n  stiction replay examples/axis/run1.toml --model ident/model.toml --out replay"
+    )]
+    Replay {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+        /// Drive model file (TOML; `stiction identify` writes one).
+        #[arg(long)]
+        model: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Identify the drive and its friction from an experiment: DIR/model.toml (a drive model for
+    /// scenarios and replays), DIR/identification.json, DIR/report.html.
+    #[command(
+        after_help = "Examples:\n  stiction identify examples/axis/run1.toml --out ident\n  stiction identify examples/axis/run1.toml --validate examples/axis/run2.toml --out ident"
+    )]
+    Identify {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+        /// Another experiment of the same axis to replay the identified model on.
+        #[arg(long)]
+        validate: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the JSON Schema of the scenario format (for editors: see the README).
     #[command(after_help = "Example:\n  stiction schema > stiction.schema.json")]
-    Schema,
+    Schema {
+        /// The schema of the experiment format instead.
+        #[arg(long)]
+        experiment: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -91,9 +145,28 @@ fn main() -> ExitCode {
         Some(Command::Design { file, json }) => design(&file, json),
         Some(Command::Simulate { file, out, force }) => simulate(&file, &out, force),
         Some(Command::Compare { files, out, force }) => compare(&files, &out, force),
-        Some(Command::Schema) => serde_json::to_string_pretty(&stiction_workbench::schema())
-            .map_err(|e| Failure::Run(e.to_string()))
-            .and_then(|s| print(&format!("{s}\n"))),
+        Some(Command::Record { file, out, force }) => {
+            lab::record(&file, &out, force).and_then(|s| print(&s))
+        }
+        Some(Command::Replay {
+            experiment,
+            model,
+            out,
+            force,
+        }) => lab::replay(&experiment, &model, &out, force).and_then(|s| print(&s)),
+        Some(Command::Identify {
+            experiment,
+            validate,
+            out,
+            force,
+        }) => lab::identify(&experiment, validate.as_deref(), &out, force).and_then(|s| print(&s)),
+        Some(Command::Schema { experiment }) => serde_json::to_string_pretty(&if experiment {
+            input::experiment_schema()
+        } else {
+            stiction_workbench::schema()
+        })
+        .map_err(|e| Failure::Run(e.to_string()))
+        .and_then(|s| print(&format!("{s}\n"))),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

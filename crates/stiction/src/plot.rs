@@ -416,6 +416,125 @@ pub fn scenario_svg(sr: &ScenarioResult) -> Result<String, String> {
     Ok(svg)
 }
 
+/// A panel of a lab figure: lines (time series already reduced by [`series`], or curves) and
+/// marked points, against any x quantity.
+pub struct XyPanel {
+    /// Caption.
+    pub title: String,
+    /// x axis label with unit.
+    pub x_label: String,
+    /// y axis label with unit.
+    pub y_label: String,
+    /// Named lines.
+    pub lines: Vec<(String, Vec<(f64, f64)>)>,
+    /// Named point sets (drawn as circles).
+    pub points: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// A time series reduced by min/max decimation to what a figure shows (every peak kept).
+pub fn series(t: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
+    match (t.first(), t.last()) {
+        (Some(&a), Some(&b)) => decimate(t, v, a, b, 1200),
+        _ => Vec::new(),
+    }
+}
+
+fn span_of(sets: &[&[(f64, f64)]], x: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in sets {
+        for &(a, b) in s.iter() {
+            let v = if x { a } else { b };
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        if x { 0.0 } else { 0.06 * span }
+    } else {
+        lo.abs().max(1e-9) * 0.1
+    };
+    (lo - pad, hi + pad)
+}
+
+/// A figure of stacked [`XyPanel`]s, as an SVG document.
+pub fn xy_svg(title: &str, panels: &[XyPanel]) -> Result<String, String> {
+    register();
+    let (w, h) = (960u32, 60 + 300 * panels.len() as u32);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        let e = |x: &dyn std::fmt::Debug| format!("plot: {x:?}");
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(|x| e(&x))?;
+        let areas = root.split_evenly((panels.len().max(1), 1));
+        for (area, p) in areas.iter().zip(panels) {
+            let sets: Vec<&[(f64, f64)]> = p
+                .lines
+                .iter()
+                .chain(&p.points)
+                .map(|(_, s)| s.as_slice())
+                .collect();
+            let (x0, x1) = span_of(&sets, true);
+            let (y0, y1) = span_of(&sets, false);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&p.title, ("sans-serif", 15))
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|x| e(&x))?;
+            chart
+                .configure_mesh()
+                .x_desc(&p.x_label)
+                .y_desc(&p.y_label)
+                .label_style(("sans-serif", 11))
+                .axis_desc_style(("sans-serif", 12))
+                .y_label_formatter(&|v| tick(*v, y1 - y0))
+                .x_label_formatter(&|v| tick(*v, x1 - x0))
+                .x_labels(8)
+                .y_labels(6)
+                .draw()
+                .map_err(|x| e(&x))?;
+            for (i, (name, pts)) in p.lines.iter().enumerate() {
+                let c = colour(i);
+                chart
+                    .draw_series(LineSeries::new(
+                        pts.iter().copied(),
+                        ShapeStyle::from(c).stroke_width(1),
+                    ))
+                    .map_err(|x| e(&x))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+            }
+            for (i, (name, pts)) in p.points.iter().enumerate() {
+                let c = colour(p.lines.len() + i);
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .map(|&(x, y)| Circle::new((x, y), 3, ShapeStyle::from(c).filled())),
+                    )
+                    .map_err(|x| e(&x))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, ShapeStyle::from(c).filled()));
+            }
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 11))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.4))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|x| e(&x))?;
+        }
+        root.present().map_err(|x| e(&x))?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -94,14 +94,14 @@ pub fn labelled(name: &str) -> String {
     }
 }
 
-fn esc(s: &str) -> String {
+pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn html_table(header: &[&str], rows: &[Vec<String>]) -> String {
+pub fn html_table(header: &[&str], rows: &[Vec<String>]) -> String {
     let mut s = String::from("<table><thead><tr>");
     for h in header {
         let _ = write!(s, "<th>{}</th>", esc(h));

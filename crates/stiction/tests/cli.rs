@@ -1585,3 +1585,191 @@ fn bad_names_exit_2_and_write_nothing() {
         &["a.toml: name must be a name with an ASCII letter or digit"],
     );
 }
+
+fn examples_axis() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/axis")
+}
+
+/// Runs `cmd`, asserts exit code 2 (bad input), no stdout, returns stderr.
+fn stderr_bad_input(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stderr).unwrap()
+}
+
+#[test]
+fn example_records_are_what_record_makes_of_the_lab_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec");
+    stdout_ok(
+        bin()
+            .arg("record")
+            .arg(examples_axis().join("lab.toml"))
+            .arg("--out")
+            .arg(&out),
+    );
+    for name in ["run1.csv", "run2.csv"] {
+        let made = std::fs::read(out.join(name)).unwrap();
+        let shipped = std::fs::read(examples_axis().join(name)).unwrap();
+        assert!(
+            made == shipped,
+            "examples/axis/{name} is not what `stiction record examples/axis/lab.toml` writes: \
+             regenerate it"
+        );
+    }
+}
+
+#[test]
+fn identify_replay_and_compare_on_the_example_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let id = dir.path().join("ident");
+    let text = stdout_ok(
+        bin()
+            .arg("identify")
+            .arg(examples_axis().join("run1.toml"))
+            .arg("--validate")
+            .arg(examples_axis().join("run2.toml"))
+            .arg("--out")
+            .arg(&id),
+    );
+    assert!(text.contains("output-error (stribeck)"), "{text}");
+    let js = json(&id.join("identification.json"));
+    let methods = js["methods"].as_array().unwrap();
+    let names: Vec<&str> = methods
+        .iter()
+        .map(|m| m["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["idim-ls", "static-map", "output-error"]);
+    for m in methods {
+        assert!(m["relative_error_percent"].as_f64().unwrap().is_finite());
+        for p in m["parameters"].as_array().unwrap() {
+            assert!(p["name"].is_string() && p["value"].as_f64().unwrap().is_finite());
+            assert!(p["std"].is_null() || p["std"].as_f64().unwrap() >= 0.0);
+        }
+    }
+    let idim: Vec<&str> = methods[0]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(idim, ["mass", "viscous", "coulomb", "offset"]);
+    assert!(methods[2]["simulations"].as_u64().unwrap() <= 200);
+    for k in [
+        "position_error_percent",
+        "speed_error_percent",
+        "control_error_percent",
+    ] {
+        assert!(js[k].as_f64().unwrap() >= 0.0, "{k}");
+        assert!(js["validation"][k].as_f64().unwrap() >= 0.0, "{k}");
+    }
+    // The identified drive reproduces the record about as well as the true one (2 % of the
+    // control signal is the encoder and noise).
+    assert!(js["control_error_percent"].as_f64().unwrap() < 3.0);
+    let html = std::fs::read_to_string(id.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("Cross-validation"));
+    // The model replays, and the scenario written beside it compares the structures on it.
+    let rp = dir.path().join("replay");
+    stdout_ok(
+        bin()
+            .arg("replay")
+            .arg(examples_axis().join("run2.toml"))
+            .arg("--model")
+            .arg(id.join("model.toml"))
+            .arg("--out")
+            .arg(&rp),
+    );
+    let r = json(&rp.join("replay.json"));
+    assert!(r["position_error_percent"].as_f64().unwrap() < 0.1);
+    assert!(rp.join("replay.csv").exists() && rp.join("replay.svg").exists());
+    let cmp = dir.path().join("cmp");
+    let t = stdout_ok(
+        bin()
+            .arg("compare")
+            .arg(id.join("compare.toml"))
+            .arg("--out")
+            .arg(&cmp),
+    );
+    assert!(t.contains("structures on the identified drive"), "{t}");
+}
+
+#[test]
+fn bad_experiments_and_records_are_refused_with_the_key_file_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let run1 = std::fs::read_to_string(examples_axis().join("run1.toml")).unwrap();
+    let csv = examples_axis().join("run1.csv");
+    let base = run1.replace(
+        "file = \"run1.csv\"",
+        &format!("file = {:?}", csv.display().to_string()),
+    );
+    let cases = [
+        (
+            base.replace("control = \"control\"", "control = \"vir\""),
+            "\"vir\"",
+        ),
+        (
+            base.replace("kw = 60.0", "kw = -1.0"),
+            "controller.kw must be >= 0",
+        ),
+        (
+            base.replace("kind = \"linear\"", "kind = \"planar\""),
+            "axis.kind must be one of",
+        ),
+        (
+            base.replace("lowpass_hz = 100", "lowpass_hz = 900"),
+            "identify.lowpass_hz",
+        ),
+        (
+            base.replace("sample_time = 0.001", "sample_time = 0.002"),
+            "controller.sample_time",
+        ),
+        (
+            base.replace("output_gain = 20.0", "output_gain = \"kf\""),
+            "scalar",
+        ),
+        (
+            base.replace("friction = \"stribeck\"", "friction = \"stribek\""),
+            "did you mean \"stribeck\"",
+        ),
+        (
+            base.replace("[axis]", "[axis]\nmass = 3.0"),
+            "unknown key `mass`",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let p = write(dir.path(), &format!("e{i}.toml"), text);
+        let out = dir.path().join(format!("out{i}"));
+        let e = stderr_bad_input(bin().arg("identify").arg(&p).arg("--out").arg(&out));
+        assert!(e.contains(want), "case {i}: {e}");
+        assert!(!out.exists(), "case {i}: output written");
+    }
+    // A record with a NaN: the file, the column and the row.
+    let bad_csv = write(
+        dir.path(),
+        "bad.csv",
+        "t,position,reference,control\n0,0,0,0\n0.001,NaN,0,0\n0.002,0,0,0\n",
+    );
+    let text = base.replace(
+        &format!("file = {:?}", csv.display().to_string()),
+        &format!("file = {:?}", bad_csv.display().to_string()),
+    );
+    let p = write(dir.path(), "nan.toml", &text);
+    let e = stderr_bad_input(
+        bin()
+            .arg("replay")
+            .arg(&p)
+            .arg("--model")
+            .arg(&p)
+            .arg("--out")
+            .arg(dir.path().join("o")),
+    );
+    assert!(
+        e.contains("bad.csv") && e.contains("position") && e.contains("row 2"),
+        "{e}"
+    );
+}

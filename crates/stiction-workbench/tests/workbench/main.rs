@@ -1,13 +1,15 @@
 //! Integration tests of stiction-workbench: the engine against the design crate's exact discrete
 //! loop, allocation in the stepping loop, the scenario format and its schema, plausibility ranges,
-//! physical units.
+//! physical units, lab records.
 
 mod alloc;
 mod bounded;
 mod controller;
 mod design_loop;
+mod identify;
 mod inputs;
 mod ranges;
+mod records;
 mod schema;
 mod units;
 

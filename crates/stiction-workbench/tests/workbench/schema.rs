@@ -80,3 +80,21 @@ fn a_json_scenario_is_the_same_scenario_as_its_toml() {
     assert!(e.starts_with("s.json at line 2, column"), "{e}");
     assert!(e.contains("did you mean `sample_time`?"), "{e}");
 }
+
+#[test]
+fn the_example_experiments_validate_against_the_experiment_schema() {
+    let schema = stiction_workbench::input::experiment_schema();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/axis");
+    for name in ["run1.toml", "run2.toml"] {
+        let v = as_json(&std::fs::read_to_string(dir.join(name)).unwrap());
+        let errors: Vec<String> = validator.iter_errors(&v).map(|e| e.to_string()).collect();
+        assert!(errors.is_empty(), "{name}: {errors:?}");
+        let mut bad = v.clone();
+        bad["axis"]["mass"] = 3.0.into();
+        assert!(
+            !validator.is_valid(&bad),
+            "{name}: an unknown key validates"
+        );
+    }
+}
