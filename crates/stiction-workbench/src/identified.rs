@@ -241,32 +241,27 @@ impl IdentifiedModel {
         }
         let _ = writeln!(s, "\n[friction]");
         let fu = u.torque_unit();
-        let pu = format!("{fu} per {}", u.speed_unit());
-        match self.friction {
-            IdentifiedFriction::Coulomb { coulomb, viscous } => {
-                let _ = writeln!(s, "model = \"coulomb\"");
-                let _ = writeln!(s, "coulomb = {}  # {fu}", toml_num(coulomb));
-                let _ = writeln!(s, "viscous = {}  # {pu}", toml_num(viscous));
-            }
+        let su = u.speed_unit();
+        let pu = format!("{fu} per {su}");
+        // (key, value, unit comment) in the order of the file.
+        let keys: Vec<(&str, f64, String)> = match self.friction {
+            IdentifiedFriction::Coulomb { coulomb, viscous } => vec![
+                ("coulomb", coulomb, fu.to_string()),
+                ("viscous", viscous, pu.clone()),
+            ],
             IdentifiedFriction::Stribeck {
                 static_level,
                 coulomb,
                 viscous,
                 stribeck_speed,
                 exponent,
-            } => {
-                let _ = writeln!(s, "model = \"stribeck\"");
-                let _ = writeln!(s, "static = {}  # {fu}", toml_num(static_level));
-                let _ = writeln!(s, "coulomb = {}  # {fu}", toml_num(coulomb));
-                let _ = writeln!(s, "viscous = {}  # {pu}", toml_num(viscous));
-                let _ = writeln!(
-                    s,
-                    "stribeck_speed = {}  # {}",
-                    toml_num(stribeck_speed),
-                    u.speed_unit()
-                );
-                let _ = writeln!(s, "exponent = {}", toml_num(exponent));
-            }
+            } => vec![
+                ("static", static_level, fu.to_string()),
+                ("coulomb", coulomb, fu.to_string()),
+                ("viscous", viscous, pu.clone()),
+                ("stribeck_speed", stribeck_speed, su.to_string()),
+                ("exponent", exponent, String::new()),
+            ],
             IdentifiedFriction::LuGre {
                 static_level,
                 coulomb,
@@ -275,26 +270,28 @@ impl IdentifiedModel {
                 sigma0,
                 sigma1,
                 sigma2,
-            } => {
-                let _ = writeln!(s, "model = \"lugre\"");
-                let _ = writeln!(s, "static = {}  # {fu}", toml_num(static_level));
-                let _ = writeln!(s, "coulomb = {}  # {fu}", toml_num(coulomb));
-                let _ = writeln!(
-                    s,
-                    "stribeck_speed = {}  # {}",
-                    toml_num(stribeck_speed),
-                    u.speed_unit()
-                );
-                let _ = writeln!(s, "exponent = {}", toml_num(exponent));
-                let _ = writeln!(
-                    s,
-                    "sigma0 = {}  # {fu} per ({} s)",
-                    toml_num(sigma0),
-                    u.speed_unit()
-                );
-                let _ = writeln!(s, "sigma1 = {}  # {pu}", toml_num(sigma1));
-                let _ = writeln!(s, "sigma2 = {}  # {pu}", toml_num(sigma2));
-            }
+            } => vec![
+                ("static", static_level, fu.to_string()),
+                ("coulomb", coulomb, fu.to_string()),
+                ("stribeck_speed", stribeck_speed, su.to_string()),
+                ("exponent", exponent, String::new()),
+                ("sigma0", sigma0, format!("{fu} per ({su} s)")),
+                ("sigma1", sigma1, pu.clone()),
+                ("sigma2", sigma2, pu.clone()),
+            ],
+        };
+        let model = match self.friction {
+            IdentifiedFriction::Coulomb { .. } => "coulomb",
+            IdentifiedFriction::Stribeck { .. } => "stribeck",
+            IdentifiedFriction::LuGre { .. } => "lugre",
+        };
+        let _ = writeln!(s, "model = \"{model}\"");
+        for (key, v, unit) in keys {
+            let _ = if unit.is_empty() {
+                writeln!(s, "{key} = {}", toml_num(v))
+            } else {
+                writeln!(s, "{key} = {}  # {unit}", toml_num(v))
+            };
         }
         if self.offset != 0.0 {
             let _ = writeln!(

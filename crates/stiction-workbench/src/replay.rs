@@ -293,7 +293,7 @@ impl ReplaySetup {
         let control = (0..tr.len())
             .map(|k| -((-tr.channels[k * nc + j]) - self.injected_values[k]))
             .collect();
-        let (ms, _) = (self.units.torque_out(), ());
+        let ms = self.units.torque_out();
         Ok(Simulated {
             time: tr.t,
             position: tr.position_measured,

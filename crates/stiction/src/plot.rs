@@ -439,25 +439,19 @@ pub fn series(t: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
     }
 }
 
-fn span_of(sets: &[&[(f64, f64)]], x: bool) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in sets {
-        for &(a, b) in s.iter() {
-            let v = if x { a } else { b };
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
+/// The x extent of point sets (no padding: time axes start and end with the data).
+fn x_span(sets: &[Vec<(f64, f64)>]) -> (f64, f64) {
+    let (lo, hi) = sets
+        .iter()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.0), hi.max(p.0))
+        });
+    match (lo.is_finite(), hi.is_finite()) {
+        (true, true) if hi > lo => (lo, hi),
+        (true, true) => (lo - 1.0, hi + 1.0),
+        _ => (-1.0, 1.0),
     }
-    if !lo.is_finite() || !hi.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let span = hi - lo;
-    let pad = if span > 0.0 {
-        if x { 0.0 } else { 0.06 * span }
-    } else {
-        lo.abs().max(1e-9) * 0.1
-    };
-    (lo - pad, hi + pad)
 }
 
 /// A figure of stacked [`XyPanel`]s, as an SVG document.
@@ -472,14 +466,14 @@ pub fn xy_svg(title: &str, panels: &[XyPanel]) -> Result<String, String> {
         let root = root.titled(title, ("sans-serif", 18)).map_err(|x| e(&x))?;
         let areas = root.split_evenly((panels.len().max(1), 1));
         for (area, p) in areas.iter().zip(panels) {
-            let sets: Vec<&[(f64, f64)]> = p
+            let sets: Vec<Vec<(f64, f64)>> = p
                 .lines
                 .iter()
                 .chain(&p.points)
-                .map(|(_, s)| s.as_slice())
+                .map(|(_, s)| s.clone())
                 .collect();
-            let (x0, x1) = span_of(&sets, true);
-            let (y0, y1) = span_of(&sets, false);
+            let (x0, x1) = x_span(&sets);
+            let (y0, y1) = range(&sets);
             let mut chart = ChartBuilder::on(area)
                 .caption(&p.title, ("sans-serif", 15))
                 .margin(8)

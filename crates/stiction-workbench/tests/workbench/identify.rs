@@ -226,29 +226,6 @@ fn stribeck_scenario(noise: bool) -> String {
     }
 }
 
-const STRIBECK_MODEL: &str = r#"
-name = "true drive"
-[units]
-system = "linear"
-[drive]
-mass = 8.0
-rated_force = 200.0
-rated_speed = 0.2
-tei = 0.0005
-sample_time = 0.001
-encoder_resolution = 1e-6
-[friction]
-model = "stribeck"
-static = 25.0
-coulomb = 18.0
-viscous = 60.0
-stribeck_speed = 0.002
-exponent = 2.0
-[load]
-shape = "constant"
-value = 1.5
-"#;
-
 fn stribeck_experiment(file: &str, injected: bool) -> String {
     format!(
         r#"
@@ -292,9 +269,7 @@ fn replaying_a_synthetic_record_with_the_true_model_reproduces_it() {
     // control column is written back from the trace's force unit (one rounding).
     let dir = tempfile::tempdir().unwrap();
     synthesize(&stribeck_scenario(false), dir.path(), "run");
-    let model_path = dir.path().join("model.toml");
-    std::fs::write(&model_path, STRIBECK_MODEL).unwrap();
-    let model = load_model(&model_path).unwrap();
+    let model = load_model(&examples().join("true-model.toml")).unwrap();
     for (i, injected) in [(0, false), (1, true)] {
         let exp = experiment(
             dir.path(),
@@ -397,4 +372,154 @@ fn the_model_file_reads_back_as_the_model_it_was_written_from() {
             format!("{:?}", direct.friction)
         );
     }
+}
+
+#[test]
+fn the_asymmetric_model_sees_the_offset_in_its_coulomb_levels() {
+    // The drive of LINEAR: Coulomb 18 N both ways and a 1.5 N offset. Without an offset column
+    // the asymmetric model takes it into its Coulomb levels: 19.5 N forward, 16.5 N backward;
+    // the model file holds their mean and half difference again.
+    let dir = tempfile::tempdir().unwrap();
+    synthesize(LINEAR, dir.path(), "pp");
+    let exp = experiment(
+        dir.path(),
+        "pp",
+        &LINEAR_EXPERIMENT.replace("friction = \"coulomb\"", "friction = \"asymmetric\""),
+    );
+    let id = identify(&exp, None).unwrap();
+    assert_within_3_std(
+        &id,
+        &[
+            ("mass", 8.0),
+            ("viscous_positive", 60.0),
+            ("coulomb_positive", 19.5),
+            ("viscous_negative", 60.0),
+            ("coulomb_negative", 16.5),
+        ],
+    );
+    let m = &id.chosen().model;
+    assert!((m.offset - 1.5).abs() < 0.01, "{}", m.offset);
+    match m.friction {
+        IdentifiedFriction::Coulomb { coulomb, viscous } => {
+            assert!((coulomb - 18.0).abs() < 0.02 && (viscous - 60.0).abs() < 0.2);
+        }
+        f => panic!("{f:?}"),
+    }
+    assert!(m.to_toml().contains("viscous"));
+}
+
+#[test]
+fn output_error_fits_lugre_friction() {
+    // The example drive with LuGre friction (the Stribeck curve of lab.toml, bristles of
+    // sigma0 = 2e6 N/m and sigma1 = 8e3 N s/m). The curve's levels come back within 5 % (seen:
+    // 3.5 % on the static level), the mass within 2 %; the bristle parameters, which act over
+    // about 10 um of pre-sliding (seen within 25 %), within a factor of two: a 1 um encoder
+    // barely resolves them. The fit must not make the replay worse than IDIM-LS does.
+    let lab = std::fs::read_to_string(examples().join("lab.toml"))
+        .unwrap()
+        .replace("model = \"stribeck\"", "model = \"lugre\"")
+        .replace(
+            "viscous = 60.0         # N per m/s",
+            "sigma2 = 60.0\nsigma0 = 2e6\nsigma1 = 8e3",
+        );
+    let dir = tempfile::tempdir().unwrap();
+    synthesize(&lab, dir.path(), "run");
+    let exp = experiment(
+        dir.path(),
+        "e",
+        &stribeck_experiment("run0.csv", false)
+            .replace("friction = \"stribeck\"", "friction = \"lugre\""),
+    );
+    let id = identify(&exp, None).unwrap();
+    let oe = id.methods.last().unwrap();
+    let get = |n: &str| oe.parameters.iter().find(|p| p.name == n).unwrap().value;
+    for (name, truth, tol) in [
+        ("static", 25.0, 0.05),
+        ("coulomb", 18.0, 0.05),
+        ("sigma2", 60.0, 0.05),
+        ("mass", 8.0, 0.02),
+    ] {
+        let v = get(name);
+        assert!(((v - truth) / truth).abs() <= tol, "{name}: {v} vs {truth}");
+    }
+    for (name, truth) in [("sigma0", 2e6), ("sigma1", 8e3)] {
+        let v = get(name);
+        assert!(v > 0.5 * truth && v < 2.0 * truth, "{name}: {v} vs {truth}");
+    }
+    assert!(
+        oe.replay.errors.control_error_percent <= id.methods[0].replay.errors.control_error_percent
+    );
+}
+
+#[test]
+fn a_speed_mode_record_replays_with_its_pi_speed_controller() {
+    // No position loop: the record's reference is a speed (m/s), the drive a PI speed controller
+    // (kw in V per m/s, ti with the integral gain 1/ti in V per m/s per s).
+    let scenario = r#"
+name = "speed mode"
+duration = 4.0
+[units]
+system = "linear"
+[drive]
+mass = 8.0
+rated_force = 200.0
+rated_speed = 0.2
+tei = 0.0005
+sample_time = 0.001
+encoder_resolution = 1e-6
+[friction]
+model = "stribeck"
+static = 25.0
+coulomb = 18.0
+viscous = 60.0
+stribeck_speed = 0.002
+exponent = 2.0
+[load]
+shape = "constant"
+value = 1.5
+[reference]
+mode = "speed"
+shape = "sine"
+amplitude = 0.02
+frequency = 0.5
+[[structure]]
+name = "pi"
+kind = "standard"
+speed_controller = "pi"
+kw = 60.0
+ti = 0.5
+output_gain = 20.0
+output_limit = 10.0
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    synthesize(scenario, dir.path(), "s");
+    let exp = experiment(
+        dir.path(),
+        "s",
+        r#"
+name = "speed mode"
+[record]
+file = "s0.csv"
+time = "t"
+position = "position"
+reference = "reference"
+reference_kind = "speed"
+control = "control"
+[axis]
+kind = "linear"
+tei = 0.0005
+[controller]
+speed_controller = "pi"
+kw = 60.0
+ti = 0.5
+output_gain = 20.0
+output_limit = 10.0
+"#,
+    );
+    let model = load_model(&examples().join("true-model.toml")).unwrap();
+    let r = replay(&exp, &model).unwrap();
+    let q = exp.position();
+    assert!(super::max_diff(q, &r.position) <= 1e-9 * super::max_abs(q));
+    let u = exp.control();
+    assert!(super::max_diff(u, &r.control) <= 1e-9 * super::max_abs(u));
 }
