@@ -1215,38 +1215,62 @@ fn parse_mat(label: &str, b: &[u8], req: &RecordRequest) -> Result<Record, Recor
     let mut vars: Vec<MatVar> = Vec::new();
     let mut inflated: u64 = 0;
     let mut at = 128;
+    // A variable this reader cannot parse (MATLAB's function workspace, an object it does not
+    // know, another element type) is skipped by its length: the file's other variables are still
+    // read. If a requested name is then missing, that variable may have been it: its error is
+    // the answer.
+    let mut skipped: Option<RecordError> = None;
     while b.len().saturating_sub(at) >= 8 {
         let (ty, data, end, next) = element(b, at, little).map_err(|r| bad(at, None, r))?;
         let var = match ty {
             MI_MATRIX => {
-                let (mut var, data_at) =
-                    matrix_header(data, little).map_err(|r| bad(at, None, r))?;
-                if req.wants(&var.name) && var.readable() {
-                    let values = matrix_values(&var, data, data_at, little)
-                        .map_err(|r| bad(at, Some(&var.name), r))?;
-                    var.values = Some(values);
-                }
+                let parsed = matrix_header(data, little);
+                let this = at;
                 at = next;
-                var
+                match parsed {
+                    Ok((mut var, data_at)) => {
+                        if req.wants(&var.name) && var.readable() {
+                            let values = matrix_values(&var, data, data_at, little)
+                                .map_err(|r| bad(this, Some(&var.name), r))?;
+                            var.values = Some(values);
+                        }
+                        var
+                    }
+                    Err(r) => {
+                        skipped.get_or_insert(bad(this, None, r));
+                        continue;
+                    }
+                }
             }
             MI_COMPRESSED => {
-                let var =
-                    inflate_variable(data, little, req, &mut inflated).map_err(|e| match e {
-                        Inflate::Bad(name, r) => bad(at, name.as_deref(), r),
-                        Inflate::Limit(variable) => RecordError::InflateLimit {
+                let this = at;
+                at = end;
+                match inflate_variable(data, little, req, &mut inflated) {
+                    Ok(var) => var,
+                    Err(Inflate::Limit(variable)) => {
+                        return Err(RecordError::InflateLimit {
                             file: file(),
                             variable,
-                        },
-                    })?;
-                at = end;
-                var
+                        });
+                    }
+                    // A requested variable that is malformed is an error; another one is skipped.
+                    Err(Inflate::Bad(Some(name), r)) if req.wants(&name) => {
+                        return Err(bad(this, Some(&name), r));
+                    }
+                    Err(Inflate::Bad(name, r)) => {
+                        skipped.get_or_insert(bad(this, name.as_deref(), r));
+                        continue;
+                    }
+                }
             }
             ty => {
-                return Err(bad(
+                skipped.get_or_insert(bad(
                     at,
                     None,
                     format!("a data element of type {ty} (a variable is miMATRIX or miCOMPRESSED)"),
                 ));
+                at = next;
+                continue;
             }
         };
         // A name given twice: the first one counts.
@@ -1254,7 +1278,14 @@ fn parse_mat(label: &str, b: &[u8], req: &RecordRequest) -> Result<Record, Recor
             vars.push(var);
         }
     }
-    mat_record(label, vars, req)
+    let missing = std::iter::once(&req.time)
+        .chain(req.columns)
+        .chain(req.scalars)
+        .any(|n| !vars.iter().any(|v| v.name == *n));
+    match skipped {
+        Some(e) if missing => Err(e),
+        _ => mat_record(label, vars, req),
+    }
 }
 
 enum Inflate {

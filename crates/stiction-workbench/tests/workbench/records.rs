@@ -761,3 +761,42 @@ proptest! {
         parse_any(&m);
     }
 }
+
+#[test]
+fn a_variable_the_reader_cannot_parse_is_skipped_unless_a_requested_name_is_missing() {
+    // MATLAB may append variables this reader does not know (its function workspace, objects):
+    // here, after the fixture's variables, elements of 16 bytes it cannot parse: in the
+    // uncompressed file a miMATRIX with malformed array flags and an element of an unknown type
+    // (elements padded to 8 bytes), in the compressed one a miCOMPRESSED element that does not
+    // inflate (elements unpadded).
+    for (f, types) in [
+        ("record.mat", [14u32, 99]),
+        ("record-compressed.mat", [15, 15]),
+    ] {
+        let mut b = std::fs::read(data(f)).unwrap();
+        if f == "record.mat" {
+            b.resize(b.len().div_ceil(8) * 8, 0);
+        }
+        let at = b.len();
+        for ty in types {
+            b.extend_from_slice(&ty.to_le_bytes());
+            b.extend_from_slice(&16u32.to_le_bytes());
+            b.extend_from_slice(&[0xAB; 16]);
+        }
+        let r = Record::parse(f, &b, RecordFormat::Mat, &full_request()).unwrap();
+        check_fixture(&r);
+        // A name the file lacks: the skipped variable may have been it, so its error is given.
+        let e = Record::parse(
+            f,
+            &b,
+            RecordFormat::Mat,
+            &RecordRequest::new("t", &["nowhere"]),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains(f) && e.contains(&format!("malformed MAT-file at byte {at}")),
+            "{e}"
+        );
+    }
+}
