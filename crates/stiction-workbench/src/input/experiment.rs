@@ -44,6 +44,10 @@ struct RawRecordSpec {
     injected: Option<String>,
     /// Relative tolerance of the sampling intervals (default 0.01).
     time_tolerance: Option<f64>,
+    /// Position unit per unit of the position column (default 1; 1e-3 for a record in mm).
+    position_scale: Option<f64>,
+    /// Reference unit per unit of the reference column (default 1).
+    reference_scale: Option<f64>,
 }
 
 /// `[axis]`.
@@ -212,17 +216,57 @@ fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
         _ => None,
     })
     .collect();
-    let record = Record::load(
-        &file,
-        &RecordRequest {
-            time: &r.time,
-            columns: &required,
-            optional: &[],
-            scalars: &vars,
-            time_tolerance: tol,
-        },
-    )
-    .map_err(|e| bad(format!("record.file: {e}")))?;
+    let mut scales = Vec::new();
+    for (key, column, v) in [
+        ("position_scale", Some(&r.position), r.position_scale),
+        ("reference_scale", r.reference.as_ref(), r.reference_scale),
+    ] {
+        if let Some(k) = v {
+            to_f64_check(
+                &format!("record.{key}"),
+                k,
+                k != 0.0 && k.abs() >= 1e-12 && k.abs() <= 1e12,
+                "non-zero, with |scale| in [1e-12, 1e12] (the file's unit per record unit)",
+            )?;
+            let column = column.ok_or_else(|| {
+                bad(format!(
+                    "record.{key} does not apply without record.reference"
+                ))
+            })?;
+            scales.push((column.clone(), k));
+        }
+    }
+    let request = RecordRequest {
+        time: &r.time,
+        columns: &required,
+        optional: &[],
+        scalars: &vars,
+        time_tolerance: tol,
+    };
+    let record = Record::load(&file, &request).map_err(|e| bad(format!("record.file: {e}")))?;
+    let record = if scales.is_empty() {
+        record
+    } else {
+        let columns = record
+            .columns()
+            .map(|(name, v)| {
+                let k = scales.iter().find(|(c, _)| c == name).map_or(1.0, |s| s.1);
+                (name.to_string(), v.iter().map(|x| x * k).collect())
+            })
+            .collect();
+        let scalars = vars
+            .iter()
+            .filter_map(|n| record.scalar(n).map(|v| (n.to_string(), v)))
+            .collect();
+        Record::from_columns(
+            record.label(),
+            record.time().to_vec(),
+            columns,
+            scalars,
+            &request,
+        )
+        .map_err(|e| bad(format!("record.file: {e}")))?
+    };
     let resolve = |key: &str, v: &Option<NumOrVar>| -> Result<Option<f64>, InputError> {
         match v {
             None => Ok(None),

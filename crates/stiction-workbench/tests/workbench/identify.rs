@@ -523,3 +523,40 @@ output_limit = 10.0
     let u = exp.control();
     assert!(super::max_diff(u, &r.control) <= 1e-9 * super::max_abs(u));
 }
+
+#[test]
+fn a_record_in_millimetres_replays_as_the_same_record_in_metres() {
+    let dir = tempfile::tempdir().unwrap();
+    synthesize(&stribeck_scenario(false), dir.path(), "run");
+    // run0.csv with its position and reference columns in mm.
+    let text = std::fs::read_to_string(dir.path().join("run0.csv")).unwrap();
+    let mut lines = text.lines();
+    let mut mm = format!("{}\n", lines.next().unwrap());
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        for i in [1, 2] {
+            f[i] = format!("{:?}", 1e3 * f[i].parse::<f64>().unwrap());
+        }
+        mm.push_str(&f.join(","));
+        mm.push('\n');
+    }
+    std::fs::write(dir.path().join("mm.csv"), mm).unwrap();
+    let model = load_model(&examples().join("true-model.toml")).unwrap();
+    let m = replay(
+        &experiment(dir.path(), "m", &stribeck_experiment("run0.csv", false)),
+        &model,
+    )
+    .unwrap();
+    let exp_mm = experiment(
+        dir.path(),
+        "mm",
+        &stribeck_experiment("mm.csv", false).replace(
+            "control = \"control\"",
+            "control = \"control\"\nposition_scale = 1e-3\nreference_scale = 1e-3",
+        ),
+    );
+    let mm = replay(&exp_mm, &model).unwrap();
+    assert!(super::max_diff(&m.position, &mm.position) <= 1e-12);
+    assert!(super::max_diff(&m.control, &mm.control) <= 1e-9 * super::max_abs(&m.control));
+    assert!((m.errors.control_error_percent - mm.errors.control_error_percent).abs() < 1e-6);
+}
