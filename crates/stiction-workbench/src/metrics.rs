@@ -25,6 +25,9 @@ pub struct MetricsConfig {
     pub stick_speed: f64,
     /// `TB` in s (to turn a position reference into a speed for reversal detection).
     pub tb: f64,
+    /// Encoder quantum (position unit), if the drive has one: motion of less than one quantum
+    /// is not a limit cycle.
+    pub encoder_quantum: Option<f64>,
 }
 
 /// Default `stick_speed` for dynamic friction: 1e-4 per-unit speed (well below any scenario's
@@ -70,10 +73,12 @@ pub struct Metrics {
     pub settling_time: Option<f64>,
     /// Entries into stick after the first motion (the initial rest is not counted).
     pub stick_phases: usize,
-    /// `T` times the number of stuck samples `k < n` after the first motion.
+    /// `T` times the number of samples `k < n` at rest after the first motion: stuck, or after
+    /// the last sample with `|w| >= stick_speed` (a drive creeping to rest is at rest).
     pub stuck_time: f64,
-    /// A stick-slip limit cycle in the window: at least 2 entries into stick and at least 3
-    /// upward crossings of the window mean of `y`.
+    /// A stick-slip limit cycle in the window: at least 2 entries into stick, at least 3
+    /// upward crossings of the window mean of `y`, and a position excursion about its linear
+    /// trend over the window of at least one encoder quantum (less is quantization chatter).
     pub limit_cycle: Option<LimitCycle>,
     /// Speed mode with a constant reference over the window: RMS of `w - mean(w)` in the window.
     pub speed_ripple_rms: Option<f64>,
@@ -93,8 +98,10 @@ pub struct Metrics {
     pub load_recovery_time: Option<f64>,
     /// RMS of the torque reference `m1R` over the run (`k < n`).
     pub torque_ref_rms: f64,
-    /// RMS of `m1R - mean(m1R)` over the window: the noise cost.
-    pub torque_noise_rms: f64,
+    /// With a constant reference over the window: RMS of `m1R - mean(m1R)` there, the noise
+    /// cost (`None` otherwise: with a moving reference it would measure the torque following
+    /// the friction).
+    pub torque_noise_rms: Option<f64>,
 }
 
 /// Names of [`Metrics::fields`], in order.
@@ -175,13 +182,39 @@ impl Metrics {
             ("load_peak_deviation", self.load_peak_deviation),
             ("load_recovery_time", self.load_recovery_time),
             ("torque_ref_rms", Some(self.torque_ref_rms)),
-            ("torque_noise_rms", Some(self.torque_noise_rms)),
+            ("torque_noise_rms", self.torque_noise_rms),
         ]
     }
 }
 
 fn first_index(t: &[f64], t0: f64) -> usize {
     t.partition_point(|&x| x < t0 - 1e-12)
+}
+
+/// `true` if the true position moves by at least one encoder quantum about its least-squares
+/// line over the window (always without a quantum).
+fn moves_a_quantum(trace: &Trace, win: &std::ops::Range<usize>, cfg: &MetricsConfig) -> bool {
+    let Some(q) = cfg.encoder_quantum else {
+        return true;
+    };
+    let a = &trace.position[win.clone()];
+    let t = &trace.t[win.clone()];
+    let m = a.len() as f64;
+    let (tm, am) = (t.iter().sum::<f64>() / m, a.iter().sum::<f64>() / m);
+    let (mut stt, mut sta) = (0.0, 0.0);
+    for (ti, ai) in t.iter().zip(a) {
+        stt += (ti - tm) * (ti - tm);
+        sta += (ti - tm) * (ai - am);
+    }
+    let slope = if stt > 0.0 { sta / stt } else { 0.0 };
+    let (lo, hi) =
+        t.iter()
+            .zip(a)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (ti, ai)| {
+                let d = ai - am - slope * (ti - tm);
+                (lo.min(d), hi.max(d))
+            });
+    hi - lo >= q
 }
 
 /// Computes every metric of `trace`. An empty or one-sample trace gives zeros and `None`s.
@@ -265,7 +298,16 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
             .count()
     };
     let stick_phases = entries(0..len);
-    let stuck_time = (first_motion..n).filter(|&k| stuck[k]).count() as f64 * dt;
+    // After the last motion the drive is at rest, stuck or creeping.
+    let last_motion = trace
+        .speed
+        .iter()
+        .rposition(|w| w.abs() >= cfg.stick_speed)
+        .unwrap_or(0);
+    let stuck_time = (first_motion..n)
+        .filter(|&k| stuck[k] || k > last_motion)
+        .count() as f64
+        * dt;
 
     // Limit cycle in the window.
     let mut limit_cycle = None;
@@ -275,7 +317,7 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         let ups: Vec<usize> = (1..yw.len())
             .filter(|&i| yw[i - 1] < m && yw[i] >= m)
             .collect();
-        if entries(win.clone()) >= 2 && ups.len() >= 3 {
+        if entries(win.clone()) >= 2 && ups.len() >= 3 && moves_a_quantum(trace, &win, cfg) {
             let (lo, hi) = yw
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -380,11 +422,9 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
     };
     let uw = &u[win.clone()];
     let um = mean(uw);
-    let torque_noise_rms = if uw.is_empty() {
-        0.0
-    } else {
-        (uw.iter().map(|v| (v - um) * (v - um)).sum::<f64>() / uw.len() as f64).sqrt()
-    };
+    let rw = &r[win.clone()];
+    let torque_noise_rms = (!uw.is_empty() && rw.iter().all(|&v| v == rw[0]))
+        .then(|| (uw.iter().map(|v| (v - um) * (v - um)).sum::<f64>() / uw.len() as f64).sqrt());
 
     Metrics {
         iae,
@@ -453,6 +493,7 @@ mod tests {
             load_step: None,
             stick_speed: DEFAULT_STICK_SPEED,
             tb: 1.0,
+            encoder_quantum: None,
         }
     }
 
@@ -669,6 +710,47 @@ mod tests {
         let u = [3.0, 4.0, 100.0];
         let mu = 107.0 / 3.0;
         let s = (u.iter().map(|v: &f64| (v - mu).powi(2)).sum::<f64>() / 3.0).sqrt();
-        assert!((m.torque_noise_rms - s).abs() < 1e-12);
+        assert!((m.torque_noise_rms.unwrap() - s).abs() < 1e-12);
+        // A reference that moves in the window: no noise figure.
+        tr.reference = vec![0.0, 0.0, 0.0, 0.0, 1.0];
+        assert_eq!(
+            compute(&tr, &cfg(LoopMode::Position, 0.2)).torque_noise_rms,
+            None
+        );
+    }
+
+    #[test]
+    fn a_drive_creeping_to_rest_is_at_rest_after_its_last_motion() {
+        // Speed 1, 0.5, 0.25, ... halving each sample, never stuck: with the band 1e-4 the last
+        // sample at or above it is k = 13 (2^-13 = 1.22e-4; 2^-14 = 6.1e-5), so the samples
+        // k = 14..19 (of k < n = 20) are at rest: 6 T.
+        let n = 21;
+        let dt = 0.01;
+        let mut tr = trace(dt, &vec![0.0; n], &vec![0.0; n], &vec![false; n]);
+        tr.speed = (0..n).map(|k| 0.5f64.powi(k as i32)).collect();
+        let m = compute(&tr, &cfg(LoopMode::Position, 0.1));
+        assert!((m.stuck_time - 6.0 * dt).abs() < 1e-12, "{}", m.stuck_time);
+        assert_eq!(m.stick_phases, 0);
+    }
+
+    #[test]
+    fn chatter_below_one_encoder_quantum_is_not_a_limit_cycle() {
+        // The square stick-slip wave of `stick_phases_and_limit_cycle_of_a_square_stick_slip_wave`
+        // with an excursion of 0.5e-3 about its mean: a limit cycle with an ideal encoder or a
+        // quantum of 0.9e-3 (the excursion is 1e-3 peak to peak, within 1 % once detrended over
+        // a window of 7.5 periods), none with a quantum of 2e-3.
+        let dt = 1e-3;
+        let n = 400;
+        let y: Vec<f64> = (0..n)
+            .map(|k| if (k / 20) % 2 == 0 { 0.5e-3 } else { -0.5e-3 })
+            .collect();
+        let stuck: Vec<bool> = (0..n).map(|k| k % 20 >= 5).collect();
+        let tr = trace(dt, &vec![0.0; n], &y, &stuck);
+        let mut c = cfg(LoopMode::Position, 0.1);
+        assert!(compute(&tr, &c).limit_cycle.is_some());
+        c.encoder_quantum = Some(0.9e-3);
+        assert!(compute(&tr, &c).limit_cycle.is_some());
+        c.encoder_quantum = Some(2e-3);
+        assert!(compute(&tr, &c).limit_cycle.is_none());
     }
 }

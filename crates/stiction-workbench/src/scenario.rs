@@ -637,6 +637,7 @@ impl Scenario {
             },
             stick_speed: self.stick_speed,
             tb: self.plant.tb,
+            encoder_quantum: self.engine.encoder_quantum,
         }
     }
 

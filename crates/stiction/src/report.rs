@@ -228,20 +228,19 @@ pub fn reading(sr: &ScenarioResult) -> String {
     } else {
         let _ = write!(out, " Limit cycles: {}.", cycles.join(", "));
     }
+    // The noise cost applies with a constant reference only (metrics: `torque_noise_rms`).
     let noisiest = s
         .iter()
-        .max_by(|x, y| {
-            x.metrics
-                .torque_noise_rms
-                .total_cmp(&y.metrics.torque_noise_rms)
-        })
-        .unwrap_or(a);
-    let _ = write!(
-        out,
-        " Largest torque-reference variation in the window (noise cost): {} ({}).",
-        noisiest.run.structure,
-        cell(Some(noisiest.metrics.torque_noise_rms))
-    );
+        .filter_map(|r| r.metrics.torque_noise_rms.map(|v| (r, v)))
+        .max_by(|x, y| x.1.total_cmp(&y.1));
+    if let Some((r, v)) = noisiest {
+        let _ = write!(
+            out,
+            " Largest torque-reference variation in the window (noise cost): {} ({}).",
+            r.run.structure,
+            cell(Some(v))
+        );
+    }
     out
 }
 
