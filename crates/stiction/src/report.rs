@@ -165,16 +165,69 @@ pub const DESIGN_HEADER: [&str; 10] = [
     "accepted",
 ];
 
+/// `true` for a structure that cannot be built on a drive: B with the measured (ideal)
+/// acceleration torque, the paper's design assumption. It is a reference, not a candidate.
+fn is_reference(r: &stiction_workbench::StructureResult) -> bool {
+    r.run.design.request.structure
+        == stiction_design::Structure::AccelerationFeedback(stiction_design::EstimatorKind::Ideal)
+}
+
+/// The headline metric's sentence: the best structure that can be built, against A, and the
+/// reference structure beside it. Lower is better for every headline metric (by magnitude for
+/// a signed one).
+fn headline_sentence(sr: &ScenarioResult) -> String {
+    let s = &sr.structures;
+    let h = sr.scenario.headline.as_str();
+    let label = stiction_workbench::export::metric_label(&sr.scenario, h, h);
+    let value = |r: &stiction_workbench::StructureResult| r.metrics.get(h).map(f64::abs);
+    let a = &s[0];
+    let best = s
+        .iter()
+        .filter(|r| !is_reference(r))
+        .filter_map(|r| value(r).map(|v| (r, v)))
+        .min_by(|x, y| x.1.total_cmp(&y.1));
+    let Some((best, v)) = best else {
+        return format!("Headline metric {label}: does not occur in this run.");
+    };
+    let mut out = format!(
+        "Headline metric {label}: lowest for {} ({}), against {} for {}.",
+        best.run.structure,
+        cell(Some(v)),
+        cell(value(a)),
+        a.run.structure
+    );
+    for r in s.iter().filter(|r| is_reference(r)) {
+        let _ = write!(
+            out,
+            " {} ({}) is a reference, not a candidate: it needs the measured acceleration torque.",
+            r.run.structure,
+            cell(value(r))
+        );
+    }
+    out
+}
+
 /// A few sentences on what the numbers of one scenario show.
 pub fn reading(sr: &ScenarioResult) -> String {
     let s = &sr.structures;
     let a = &s[0];
+    let band = sr.scenario.stick_speed;
+    if s.iter()
+        .all(|r| r.run.trace.speed.iter().all(|w| w.abs() < band))
+    {
+        return format!(
+            "No structure moved: every speed stayed below the stuck-speed band {}.",
+            cell(Some(band))
+        );
+    }
+    let mut out = headline_sentence(sr);
     let best = s
         .iter()
         .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
         .unwrap_or(a);
-    let mut out = format!(
-        "Lowest IAE: {} ({} against {} for {}).",
+    let _ = write!(
+        out,
+        " Lowest IAE: {} ({} against {} for {}).",
         best.run.structure,
         cell(Some(best.metrics.iae)),
         cell(Some(a.metrics.iae)),
@@ -311,4 +364,47 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
     }
     s.push_str("</body></html>\n");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study_of(src: &str) -> ScenarioResult {
+        let sc = stiction_workbench::parse("t", src, None).unwrap();
+        stiction_workbench::run_all(vec![sc]).unwrap().remove(0)
+    }
+
+    const STEP: &str = "name = \"step\"\nduration = 0.2\n[reference]\namplitude = 0.01\n[metrics]\nheadline = \"iae\"\n";
+
+    #[test]
+    fn the_reading_leads_with_the_headline_and_sets_the_ideal_estimate_apart() {
+        let sr = study_of(STEP);
+        let text = reading(&sr);
+        assert!(text.starts_with("Headline metric iae"), "{text}");
+        // The best realizable structure is named, never B/ideal; B/ideal is called a reference.
+        let best = sr
+            .structures
+            .iter()
+            .filter(|r| !is_reference(r))
+            .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
+            .unwrap();
+        assert!(
+            text.contains(&format!("lowest for {} (", best.run.structure)),
+            "{text}"
+        );
+        assert!(
+            text.contains("B/ideal (") && text.contains("is a reference, not a candidate"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn the_reading_says_when_no_structure_moved() {
+        let mut sr = study_of(STEP);
+        for r in &mut sr.structures {
+            r.run.trace.speed.iter_mut().for_each(|w| *w = 0.0);
+        }
+        assert!(reading(&sr).starts_with("No structure moved"));
+    }
 }
