@@ -135,6 +135,7 @@ pub fn metrics_json(r: &StructureResult) -> Value {
             "stick_phases" => json!(r.metrics.stick_phases),
             "reversals" => json!(r.metrics.reversals),
             "limit_cycle" => json!(r.metrics.limit_cycle.is_some()),
+            "oscillation" => json!(r.metrics.oscillation.is_some()),
             _ => opt(v),
         };
         m.insert(k.into(), value);
@@ -343,10 +344,11 @@ pub fn metric_unit(sc: &Scenario, name: &str) -> Option<String> {
         | "final_error"
         | "steady_state_error"
         | "limit_cycle_amplitude"
+        | "oscillation_amplitude"
         | "reversal_peak_error"
         | "load_peak_deviation" => y.to_string(),
         "rise_time" | "settling_time" | "stuck_time" | "limit_cycle_period"
-        | "flat_spot_duration" | "load_recovery_time" => "s".to_string(),
+        | "oscillation_period" | "flat_spot_duration" | "load_recovery_time" => "s".to_string(),
         "speed_ripple_rms" | "speed_ripple_pp" => u.speed_unit().to_string(),
         "torque_ref_rms" | "torque_noise_rms" => u.torque_unit().to_string(),
         _ => return None,

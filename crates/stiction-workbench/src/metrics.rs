@@ -47,6 +47,16 @@ pub struct LimitCycle {
     pub period: f64,
 }
 
+/// A sustained oscillation in the window that never sticks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Oscillation {
+    /// Half the peak-to-peak excursion of `y` over the last quarter of the window.
+    pub amplitude: f64,
+    /// Mean time between successive upward crossings of the window mean of `y` in the window's
+    /// second half (s).
+    pub period: f64,
+}
+
 /// Every metric of one run. Units: time in s, errors in the unit of `y` (per-unit position or
 /// speed), torque per-unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +90,12 @@ pub struct Metrics {
     /// upward crossings of the window mean of `y`, and a position excursion about its linear
     /// trend over the window of at least one encoder quantum (less is quantization chatter).
     pub limit_cycle: Option<LimitCycle>,
+    /// A sustained oscillation without sticking: with a constant reference over the window, no
+    /// stuck sample in it, at least 3 upward crossings of the window mean of `y` in its second
+    /// half, a peak-to-peak excursion of `y` over the last quarter at least half that over the
+    /// first quarter (not dying out) and above the integration's tolerance (`1e-6` of `max |y|`),
+    /// and a position moving at least one encoder quantum.
+    pub oscillation: Option<Oscillation>,
     /// Speed mode with a constant reference over the window: RMS of `w - mean(w)` in the window.
     pub speed_ripple_rms: Option<f64>,
     /// Same condition: `max w - min w` in the window.
@@ -105,7 +121,7 @@ pub struct Metrics {
 }
 
 /// Names of [`Metrics::fields`], in order.
-pub const FIELD_NAMES: [&str; 23] = [
+pub const FIELD_NAMES: [&str; 26] = [
     "iae",
     "ise",
     "itae",
@@ -120,6 +136,9 @@ pub const FIELD_NAMES: [&str; 23] = [
     "limit_cycle",
     "limit_cycle_amplitude",
     "limit_cycle_period",
+    "oscillation",
+    "oscillation_amplitude",
+    "oscillation_period",
     "speed_ripple_rms",
     "speed_ripple_pp",
     "reversals",
@@ -174,6 +193,15 @@ impl Metrics {
                 self.limit_cycle.map(|c| c.amplitude),
             ),
             ("limit_cycle_period", self.limit_cycle.map(|c| c.period)),
+            (
+                "oscillation",
+                Some(if self.oscillation.is_some() { 1.0 } else { 0.0 }),
+            ),
+            (
+                "oscillation_amplitude",
+                self.oscillation.map(|c| c.amplitude),
+            ),
+            ("oscillation_period", self.oscillation.map(|c| c.period)),
             ("speed_ripple_rms", self.speed_ripple_rms),
             ("speed_ripple_pp", self.speed_ripple_pp),
             ("reversals", Some(self.reversals as f64)),
@@ -331,6 +359,41 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         }
     }
 
+    // A sustained oscillation without sticking.
+    let mut oscillation = None;
+    if win.len() >= 8
+        && r[win.clone()].iter().all(|&v| v == r[w0])
+        && !stuck[win.clone()].iter().any(|&s| s)
+    {
+        let yw = &y[win.clone()];
+        let m = mean(yw);
+        let q = yw.len() / 4;
+        let pp = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            hi - lo
+        };
+        let (first, last) = (pp(&yw[..q]), pp(&yw[yw.len() - q..]));
+        let scale = yw.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let half = yw.len() / 2;
+        let ups: Vec<usize> = (half.max(1)..yw.len())
+            .filter(|&i| yw[i - 1] < m && yw[i] >= m)
+            .collect();
+        if ups.len() >= 3
+            && last >= 0.5 * first
+            && last > 1e-6 * scale
+            && moves_a_quantum(trace, &win, cfg)
+        {
+            oscillation = Some(Oscillation {
+                amplitude: 0.5 * last,
+                period: (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64,
+            });
+        }
+    }
+
     // Speed ripple.
     let (mut speed_ripple_rms, mut speed_ripple_pp) = (None, None);
     if cfg.mode == LoopMode::Speed && !win.is_empty() {
@@ -439,6 +502,7 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         stick_phases,
         stuck_time,
         limit_cycle,
+        oscillation,
         speed_ripple_rms,
         speed_ripple_pp,
         reversals: rev.len(),
@@ -731,6 +795,46 @@ mod tests {
         let m = compute(&tr, &cfg(LoopMode::Position, 0.1));
         assert!((m.stuck_time - 6.0 * dt).abs() < 1e-12, "{}", m.stuck_time);
         assert_eq!(m.stick_phases, 0);
+    }
+
+    #[test]
+    fn a_sustained_oscillation_without_sticking_is_reported_and_a_decaying_one_is_not() {
+        // y = 1e-3 sin(2 pi 10 t) about a constant reference, never stuck: amplitude 1e-3 (to
+        // the sampling of the peaks: 1 kHz, 100 samples a period, within 5e-4 relative),
+        // period 0.1 s (to one sample over the 4 periods between the first and last crossing
+        // of the window's second half: 2.5e-4 s). The same with a decay exp(-t / 0.1 s) over the 1-s window is not
+        // sustained.
+        let dt = 1e-3;
+        let n = 2001;
+        let r = vec![0.0; n];
+        let sine: Vec<f64> = (0..n)
+            .map(|k| 1e-3 * (std::f64::consts::TAU * 10.0 * k as f64 * dt).sin())
+            .collect();
+        let tr = trace(dt, &r, &sine, &vec![false; n]);
+        let o = compute(&tr, &cfg(LoopMode::Position, 1.0))
+            .oscillation
+            .unwrap();
+        assert!((o.amplitude - 1e-3).abs() < 5e-7, "{o:?}");
+        assert!((o.period - 0.1).abs() <= 2.5e-4 + 1e-12, "{o:?}");
+        let decaying: Vec<f64> = sine
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v * (-(k as f64 * dt) / 0.1).exp())
+            .collect();
+        let tr = trace(dt, &r, &decaying, &vec![false; n]);
+        assert!(
+            compute(&tr, &cfg(LoopMode::Position, 1.0))
+                .oscillation
+                .is_none()
+        );
+        // Sticking in the window: a limit cycle's business, not an oscillation.
+        let stuck: Vec<bool> = (0..n).map(|k| k == 1500).collect();
+        let tr = trace(dt, &r, &sine, &stuck);
+        assert!(
+            compute(&tr, &cfg(LoopMode::Position, 1.0))
+                .oscillation
+                .is_none()
+        );
     }
 
     #[test]

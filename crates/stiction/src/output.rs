@@ -127,7 +127,9 @@ pub fn all_metrics_table(sr: &ScenarioResult) -> String {
             let get =
                 |f: &[(&str, Option<f64>)]| f.iter().find(|(k, _)| k == name).and_then(|(_, v)| *v);
             row.extend(fields.iter().map(|f| match (*name, get(f)) {
-                ("limit_cycle", Some(v)) => (if v != 0.0 { "yes" } else { "no" }).into(),
+                ("limit_cycle" | "oscillation", Some(v)) => {
+                    (if v != 0.0 { "yes" } else { "no" }).into()
+                }
                 (_, v) => cell(v),
             }));
             row

@@ -131,7 +131,7 @@ fn every_shipped_scenario_simulates_and_parses_back() {
             for (k, v) in s["metrics"].as_object().unwrap() {
                 match k.as_str() {
                     "stick_phases" | "reversals" => assert!(v.is_u64(), "{k}: {v}"),
-                    "limit_cycle" => assert!(v.is_boolean(), "{k}: {v}"),
+                    "limit_cycle" | "oscillation" => assert!(v.is_boolean(), "{k}: {v}"),
                     _ => assert!(v.is_null() || v.as_f64().is_some_and(f64::is_finite), "{k}"),
                 }
             }
