@@ -223,11 +223,12 @@ pub fn reading(sr: &ScenarioResult) -> String {
     let mut out = headline_sentence(sr);
     let best = s
         .iter()
+        .filter(|r| !is_reference(r))
         .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
         .unwrap_or(a);
     let _ = write!(
         out,
-        " Lowest IAE: {} ({} against {} for {}).",
+        " Lowest IAE of the structures that can be built: {} ({} against {} for {}).",
         best.run.structure,
         cell(Some(best.metrics.iae)),
         cell(Some(a.metrics.iae)),
