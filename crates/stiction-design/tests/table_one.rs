@@ -37,6 +37,18 @@ fn speed_km_zero_golden() {
 }
 
 #[test]
+fn speed_golden_with_d3_unlike_d2() {
+    // D2 = 0.5, D3 = 0.4: Te = TS/(D3 D2) = 1.5e-3/0.2 = 7.5e-3 (D2^2 would give 6e-3);
+    // TI = D2 Te^2/TM = 0.5 * 56.25e-6 / 0.1 = 2.8125e-4; Kw = Te/TI = 80/3.
+    let opt = DampingOptimum::try_new(0.5, 0.4, 0.5).unwrap();
+    assert!(close(opt.ts_ratio(LoopMode::Speed), 0.2));
+    let t = table_one(LoopMode::Speed, &opt, TM, TB, TS, FreeParameter::None).unwrap();
+    assert!(close(t.te, 7.5e-3), "{t:?}");
+    assert!(close(t.ti, 2.8125e-4), "{t:?}");
+    assert!(close(t.kw, 80.0 / 3.0), "{t:?}");
+}
+
+#[test]
 fn speed_with_km_golden() {
     let t = table_one(
         LoopMode::Speed,
@@ -119,6 +131,11 @@ fn normalized_polynomial_equals_target_all_four_cases() {
     let mut checked = 0;
     for (mode, opt) in [
         (LoopMode::Speed, DampingOptimum::SPEED),
+        // D3 != D2 in speed mode: the TS rule's ratio is D3 D2, not D2^2.
+        (
+            LoopMode::Speed,
+            DampingOptimum::try_new(0.45, 0.6, 0.5).unwrap(),
+        ),
         (LoopMode::Position, DampingOptimum::POSITION),
         (
             LoopMode::Position,
@@ -145,7 +162,7 @@ fn normalized_polynomial_equals_target_all_four_cases() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 9);
+    assert_eq!(checked, 12);
 }
 
 #[test]
