@@ -86,9 +86,10 @@ pub struct Metrics {
     /// `T` times the number of samples `k < n` at rest after the first motion: stuck, or after
     /// the last sample with `|w| >= stick_speed` (a drive creeping to rest is at rest).
     pub stuck_time: f64,
-    /// A stick-slip limit cycle in the window: at least 2 entries into stick, at least 3
-    /// upward crossings of the window mean of `y`, and a position excursion about its linear
-    /// trend over the window of at least one encoder quantum (less is quantization chatter).
+    /// A stick-slip limit cycle in the window: with a reference constant over the window, at
+    /// least 2 entries into stick, at least 3 upward crossings of the window mean of `y`, and a
+    /// position excursion about its linear trend over the window of at least one encoder quantum
+    /// (less is quantization chatter).
     pub limit_cycle: Option<LimitCycle>,
     /// A sustained oscillation without sticking: with a constant reference over the window, no
     /// stuck sample in it, at least 3 upward crossings of the window mean of `y` in its second
@@ -345,7 +346,11 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         let ups: Vec<usize> = (1..yw.len())
             .filter(|&i| yw[i - 1] < m && yw[i] >= m)
             .collect();
-        if entries(win.clone()) >= 2 && ups.len() >= 3 && moves_a_quantum(trace, &win, cfg) {
+        // With a moving reference the output's crossings are the reference's own periodicity
+        // (a sine through zero sticks at each reversal), not hunting.
+        let held = r[win.clone()].iter().all(|&v| v == r[w0]);
+        if held && entries(win.clone()) >= 2 && ups.len() >= 3 && moves_a_quantum(trace, &win, cfg)
+        {
             let (lo, hi) = yw
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -856,5 +861,16 @@ mod tests {
         assert!(compute(&tr, &c).limit_cycle.is_some());
         c.encoder_quantum = Some(2e-3);
         assert!(compute(&tr, &c).limit_cycle.is_none());
+        // The same wave following a sine reference: its crossings are the reference's, not
+        // hunting.
+        let r: Vec<f64> = (0..n)
+            .map(|k| 0.5e-3 * (std::f64::consts::TAU * 25.0 * k as f64 * dt).sin())
+            .collect();
+        let tr = trace(dt, &r, &y, &stuck);
+        assert!(
+            compute(&tr, &cfg(LoopMode::Position, 0.1))
+                .limit_cycle
+                .is_none()
+        );
     }
 }
