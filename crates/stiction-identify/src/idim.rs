@@ -319,6 +319,24 @@ pub fn idim_ls(
     force: &[f64],
     options: &IdimOptions,
 ) -> Result<IdimResult, IdentError> {
+    let motion = filtered_motion(
+        position,
+        options.sample_time,
+        options.lowpass_hz,
+        options.lowpass_order,
+    )?;
+    idim_ls_filtered(&motion, force, options)
+}
+
+/// [`idim_ls`] on a position already low-passed and differenced: `motion` must be
+/// `filtered_motion(position, options.sample_time, options.lowpass_hz, options.lowpass_order)`
+/// (for a caller that needs the filtered motion itself too, so the filter runs once).
+pub fn idim_ls_filtered(
+    motion: &FilteredMotion,
+    force: &[f64],
+    options: &IdimOptions,
+) -> Result<IdimResult, IdentError> {
+    let position = &motion.position;
     if position.len() != force.len() {
         return Err(IdentError::LengthMismatch {
             a: "position",
@@ -335,12 +353,6 @@ pub fn idim_ls(
             constraint: "decimation >= 1",
         });
     }
-    let motion = filtered_motion(
-        position,
-        options.sample_time,
-        options.lowpass_hz,
-        options.lowpass_order,
-    )?;
     let n = position.len();
     let edge = options
         .edge_samples

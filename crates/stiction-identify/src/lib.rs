@@ -13,7 +13,7 @@ pub use error::IdentError;
 pub use filter::{Sos, decimate, decimation_lowpass, sosfilt, sosfiltfilt};
 pub use idim::{
     Estimate, FilteredMotion, IdimOptions, IdimResult, Param, RigidModel, default_decimation,
-    default_edge_samples, default_lowpass_hz, filtered_motion, idim_ls,
+    default_edge_samples, default_lowpass_hz, filtered_motion, idim_ls, idim_ls_filtered,
 };
 pub use lm::{FitError, FitOptions, FitResult, Termination, fit, fit_batched};
 pub use lsq::{LsqSolution, solve, solve_named};

@@ -8,12 +8,13 @@ use rayon::prelude::*;
 use stiction_identify::{
     BreakawayOptions, Estimate, FitOptions, IdimOptions, IdimResult, Param, RigidModel,
     StretchOptions, StribeckParam, breakaway, constant_speed_points, fit_batched, fit_stribeck,
-    idim_ls,
+    idim_ls_filtered,
 };
 
 use crate::experiment::{Experiment, FrictionKind, Method};
 use crate::identified::{IdentifiedFriction, IdentifiedModel};
-use crate::replay::{Replay, ReplayError, ReplaySetup};
+use crate::replay::{Replay, ReplaySetup};
+use crate::run::Failure;
 use crate::units::UnitSystem;
 
 /// One estimated parameter, in the record's units.
@@ -98,33 +99,6 @@ impl Identification {
     }
 }
 
-/// An identification that cannot be done.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum IdentifyError {
-    /// The record does not allow it (too short, not excited, singular).
-    #[error("{0}")]
-    Input(String),
-    /// A replay or a fit failed.
-    #[error("{0}")]
-    Run(String),
-}
-
-impl IdentifyError {
-    /// `true` for bad input.
-    pub fn is_input_error(&self) -> bool {
-        matches!(self, IdentifyError::Input(_))
-    }
-}
-
-impl From<ReplayError> for IdentifyError {
-    fn from(e: ReplayError) -> Self {
-        match e {
-            ReplayError::Input(s) => IdentifyError::Input(s),
-            ReplayError::Run(s) => IdentifyError::Run(s),
-        }
-    }
-}
-
 /// The force at the sample instants as the central differences of the position see it, from the
 /// logged control. The control `u[k]` is held over `[kT, (k+1)T)`; the current loop (first-order
 /// lag `Tei`) gives the motor force, exactly for a held input: `m1[k+1] = g u[k] + (m1[k] -
@@ -197,7 +171,8 @@ fn bases(exp: &Experiment, speed: &[f64], force: &[f64]) -> (f64, f64) {
     (speed_base, force_base)
 }
 
-/// The record's friction parameters from IDIM-LS as a model.
+/// The rigid-body and friction levels a model is built on (IDIM-LS's, or a fit's).
+#[derive(Clone, Copy)]
 struct Base {
     inertia: f64,
     viscous: f64,
@@ -227,11 +202,9 @@ fn template(
     }
 }
 
+/// An IDIM-LS estimate (every parameter of the model it ran is there).
 fn estimate(r: &IdimResult, p: Param) -> f64 {
-    r.parameters
-        .iter()
-        .find(|e| e.param == p)
-        .map_or(0.0, |e| e.value)
+    r.value(p).unwrap_or(0.0)
 }
 
 fn parameters_of(exp: &Experiment, est: &[Estimate]) -> Vec<Parameter> {
@@ -245,12 +218,11 @@ fn parameters_of(exp: &Experiment, est: &[Estimate]) -> Vec<Parameter> {
 pub fn identify(
     exp: &Experiment,
     validate: Option<&Experiment>,
-) -> Result<Identification, IdentifyError> {
+) -> Result<Identification, Failure> {
     let spec = &exp.identify;
     let t = exp.controller.sample_time;
     let force = motor_force(exp);
-    let input =
-        |e: stiction_identify::IdentError| IdentifyError::Input(format!("{}: {e}", exp.name));
+    let input = |e: stiction_identify::IdentError| Failure::Input(format!("{}: {e}", exp.name));
     let motion =
         stiction_identify::filtered_motion(exp.position(), t, spec.lowpass_hz, spec.lowpass_order)
             .map_err(input)?;
@@ -262,8 +234,8 @@ pub fn identify(
     } else {
         RigidModel::Symmetric
     };
-    let idim = idim_ls(
-        exp.position(),
+    let idim = idim_ls_filtered(
+        &motion,
         &force,
         &IdimOptions {
             sample_time: t,
@@ -299,7 +271,7 @@ pub fn identify(
         }
     };
     if !base.inertia.is_finite() || base.inertia <= 0.0 {
-        return Err(IdentifyError::Input(format!(
+        return Err(Failure::Input(format!(
             "{}: IDIM-LS gives a {} of {} <= 0: the record does not excite the acceleration \
              (use bang-bang accelerations, both directions)",
             exp.name,
@@ -307,7 +279,7 @@ pub fn identify(
             base.inertia
         )));
     }
-    let coulomb_model = template(
+    let mut coulomb_model = template(
         exp,
         &base,
         bases,
@@ -316,7 +288,6 @@ pub fn identify(
             viscous: base.viscous.max(0.0),
         },
     );
-    let mut coulomb_model = coulomb_model;
     if rigid == RigidModel::Asymmetric {
         coulomb_model.notes.push(format!(
             "Asymmetric friction: viscous {} (positive speed) and {} (negative speed); a \
@@ -326,13 +297,15 @@ pub fn identify(
             estimate(&idim, Param::ViscousNegative)
         ));
     }
-    let setup = ReplaySetup::new(
+    let coulomb_drive = coulomb_model.drive_model();
+    let setup = ReplaySetup::with_measured(
         exp,
-        coulomb_model.units(),
-        coulomb_model.drive_model().plant.tm,
-        coulomb_model.tei,
+        coulomb_drive.units,
+        coulomb_drive.plant.tm,
+        coulomb_drive.plant.tei,
+        Some((motion.position.clone(), motion.speed.clone())),
     )?;
-    let replay0 = setup.run(&coulomb_model.drive_model())?;
+    let replay0 = setup.run(&coulomb_drive)?;
     let idim_force = idim
         .sample_index
         .iter()
@@ -357,7 +330,7 @@ pub fn identify(
     let mut breakaway_forces = (None, None);
     // The output-error fit starts from IDIM-LS, with the static map's Coulomb, viscous and
     // offset where it determined them, and the breakaway force as the static level.
-    let mut start = Base { ..base };
+    let mut start = base;
     let mut breakaway_level = None;
     if spec.methods.contains(&Method::StaticMap) {
         let points = constant_speed_points(
@@ -496,7 +469,7 @@ fn output_error(
     bases: (f64, f64),
     breakaway_level: Option<f64>,
     speed: &[f64],
-) -> Result<MethodResult, IdentifyError> {
+) -> Result<MethodResult, Failure> {
     let spec = &exp.identify;
     let vmax = speed.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
     let coulomb0 = base.coulomb.max(1e-9);
@@ -504,7 +477,7 @@ fn output_error(
         .filter(|b| *b > 1.02 * coulomb0)
         .unwrap_or(1.3 * coulomb0);
     let d0 = 2.0;
-    let viscous0 = base.viscous.max(1e-9 * coulomb0 / vmax.max(1e-12));
+    let viscous0 = base.viscous.max(1e-9 * coulomb0 / vmax);
     let lugre = spec.friction == FrictionKind::LuGre;
     // Names, scales: inertia, viscous, coulomb, offset, static excess (Fs - Fc), vs, d
     // [, sigma0, sigma1].
@@ -531,8 +504,8 @@ fn output_error(
         Scale::Log(d0),
     ];
     if lugre {
-        // Bristle stiffness: the static level reached over about ten encoder counts (or 1e-5 of
-        // the largest position excursion); damping critical against the mass.
+        // Bristle stiffness: the static level reached over about ten encoder counts (of 1 um
+        // without a quantum); damping critical against the mass.
         let q = exp.axis.encoder_resolution.unwrap_or(1e-6);
         let sigma0 = fs0 / (10.0 * q);
         names.push("sigma0".into());
@@ -640,7 +613,7 @@ fn output_error(
             },
         )
         .map(|r| (embed(&r.x), r))
-        .map_err(|e| IdentifyError::Run(format!("{}: output-error fit: {e}", exp.name)))
+        .map_err(|e| Failure::Run(format!("{}: output-error fit: {e}", exp.name)))
     };
     // The Stribeck speed from a grid first: the control error is far from convex in it (a
     // slightly wrong Stribeck speed shifts every stick-slip event of a slow move), with a

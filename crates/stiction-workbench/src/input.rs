@@ -1228,6 +1228,32 @@ fn per_unit_drive(d: &RawDrive) -> Result<(f64, f64, Option<f64>, Option<f64>), 
     Ok((tm, tb, torque_limit, quantum))
 }
 
+/// An SI unit system (rotary or linear) with its position and speed units, the keys named under
+/// `table` (`units` of a scenario, `axis` of an experiment).
+pub(crate) fn si_system(
+    table: &str,
+    linear: bool,
+    position: Option<&str>,
+    speed: Option<&str>,
+) -> Result<UnitSystem, InputError> {
+    let (pk, sk) = (format!("{table}.position"), format!("{table}.speed"));
+    if linear {
+        choose(&pk, position.unwrap_or("m"), &["m"])?;
+        choose(&sk, speed.unwrap_or("m/s"), &["m/s"])?;
+        return Ok(UnitSystem::Linear);
+    }
+    Ok(UnitSystem::Rotary {
+        position: match choose(&pk, position.unwrap_or("rad"), &["rad", "rev"])? {
+            "rev" => RotaryPosition::Rev,
+            _ => RotaryPosition::Rad,
+        },
+        speed: match choose(&sk, speed.unwrap_or("rad/s"), &["rad/s", "rpm"])? {
+            "rpm" => RotarySpeed::Rpm,
+            _ => RotarySpeed::RadPerSecond,
+        },
+    })
+}
+
 /// `[units]`: the unit system and its bases (`rated_speed`, `rated_torque` / `rated_force`).
 fn units_of(u: Option<&RawUnits>, d: &RawDrive) -> Result<Units, InputError> {
     let Some(u) = u else {
@@ -1245,33 +1271,12 @@ fn units_of(u: Option<&RawUnits>, d: &RawDrive) -> Result<Units, InputError> {
             not_for("units.speed", &u.speed, &what)?;
             return Ok(Units::PER_UNIT);
         }
-        "rotary" => UnitSystem::Rotary {
-            position: match choose(
-                "units.position",
-                u.position.as_deref().unwrap_or("rad"),
-                &["rad", "rev"],
-            )? {
-                "rev" => RotaryPosition::Rev,
-                _ => RotaryPosition::Rad,
-            },
-            speed: match choose(
-                "units.speed",
-                u.speed.as_deref().unwrap_or("rad/s"),
-                &["rad/s", "rpm"],
-            )? {
-                "rpm" => RotarySpeed::Rpm,
-                _ => RotarySpeed::RadPerSecond,
-            },
-        },
-        _ => {
-            choose(
-                "units.position",
-                u.position.as_deref().unwrap_or("m"),
-                &["m"],
-            )?;
-            choose("units.speed", u.speed.as_deref().unwrap_or("m/s"), &["m/s"])?;
-            UnitSystem::Linear
-        }
+        other => si_system(
+            "units",
+            other == "linear",
+            u.position.as_deref(),
+            u.speed.as_deref(),
+        )?,
     };
     let probe = Units {
         system,

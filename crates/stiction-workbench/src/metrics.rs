@@ -220,6 +220,28 @@ fn first_index(t: &[f64], t0: f64) -> usize {
     t.partition_point(|&x| x < t0 - 1e-12)
 }
 
+/// `max v - min v` (0 for an empty slice).
+fn peak_to_peak(v: &[f64]) -> f64 {
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if v.is_empty() { 0.0 } else { hi - lo }
+}
+
+/// Indices `i >= max(from, 1)` where `v` crosses `m` upwards (`v[i-1] < m <= v[i]`).
+fn upward_crossings(v: &[f64], m: f64, from: usize) -> Vec<usize> {
+    (from.max(1)..v.len())
+        .filter(|&i| v[i - 1] < m && v[i] >= m)
+        .collect()
+}
+
+/// Mean time between the first and last of at least two crossings.
+fn mean_period(ups: &[usize], dt: f64) -> f64 {
+    (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64
+}
+
 /// `true` if the true position moves by at least one encoder quantum about its least-squares
 /// line over the window (always without a quantum).
 fn moves_a_quantum(trace: &Trace, win: &std::ops::Range<usize>, cfg: &MetricsConfig) -> bool {
@@ -338,55 +360,32 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         .count() as f64
         * dt;
 
+    // Figures of a held reference: with a moving one, the output's crossings and the torque's
+    // variation are the reference's own (a sine through zero sticks at each reversal).
+    let held = !win.is_empty() && r[win.clone()].iter().all(|&v| v == r[w0]);
+
     // Limit cycle in the window.
     let mut limit_cycle = None;
     if win.len() >= 3 {
         let yw = &y[win.clone()];
-        let m = mean(yw);
-        let ups: Vec<usize> = (1..yw.len())
-            .filter(|&i| yw[i - 1] < m && yw[i] >= m)
-            .collect();
-        // With a moving reference the output's crossings are the reference's own periodicity
-        // (a sine through zero sticks at each reversal), not hunting.
-        let held = r[win.clone()].iter().all(|&v| v == r[w0]);
+        let ups = upward_crossings(yw, mean(yw), 1);
         if held && entries(win.clone()) >= 2 && ups.len() >= 3 && moves_a_quantum(trace, &win, cfg)
         {
-            let (lo, hi) = yw
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            let period = (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64;
             limit_cycle = Some(LimitCycle {
-                amplitude: 0.5 * (hi - lo),
-                period,
+                amplitude: 0.5 * peak_to_peak(yw),
+                period: mean_period(&ups, dt),
             });
         }
     }
 
     // A sustained oscillation without sticking.
     let mut oscillation = None;
-    if win.len() >= 8
-        && r[win.clone()].iter().all(|&v| v == r[w0])
-        && !stuck[win.clone()].iter().any(|&s| s)
-    {
+    if win.len() >= 8 && held && !stuck[win.clone()].iter().any(|&s| s) {
         let yw = &y[win.clone()];
-        let m = mean(yw);
         let q = yw.len() / 4;
-        let pp = |v: &[f64]| {
-            let (lo, hi) = v
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            hi - lo
-        };
-        let (first, last) = (pp(&yw[..q]), pp(&yw[yw.len() - q..]));
+        let (first, last) = (peak_to_peak(&yw[..q]), peak_to_peak(&yw[yw.len() - q..]));
         let scale = yw.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let half = yw.len() / 2;
-        let ups: Vec<usize> = (half.max(1)..yw.len())
-            .filter(|&i| yw[i - 1] < m && yw[i] >= m)
-            .collect();
+        let ups = upward_crossings(yw, mean(yw), yw.len() / 2);
         if ups.len() >= 3
             && last >= 0.5 * first
             && last > 1e-6 * scale
@@ -394,27 +393,19 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
         {
             oscillation = Some(Oscillation {
                 amplitude: 0.5 * last,
-                period: (ups[ups.len() - 1] - ups[0]) as f64 * dt / (ups.len() - 1) as f64,
+                period: mean_period(&ups, dt),
             });
         }
     }
 
     // Speed ripple.
     let (mut speed_ripple_rms, mut speed_ripple_pp) = (None, None);
-    if cfg.mode == LoopMode::Speed && !win.is_empty() {
-        let rw = &r[win.clone()];
-        if rw.iter().all(|&v| v == rw[0]) {
-            let ww = &trace.speed[win.clone()];
-            let m = mean(ww);
-            let var = ww.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / ww.len() as f64;
-            speed_ripple_rms = Some(var.sqrt());
-            let (lo, hi) = ww
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            speed_ripple_pp = Some(hi - lo);
-        }
+    if cfg.mode == LoopMode::Speed && held {
+        let ww = &trace.speed[win.clone()];
+        let m = mean(ww);
+        let var = ww.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / ww.len() as f64;
+        speed_ripple_rms = Some(var.sqrt());
+        speed_ripple_pp = Some(peak_to_peak(ww));
     }
 
     // Reversals of the speed reference.
@@ -490,8 +481,7 @@ pub fn compute(trace: &Trace, cfg: &MetricsConfig) -> Metrics {
     };
     let uw = &u[win.clone()];
     let um = mean(uw);
-    let rw = &r[win.clone()];
-    let torque_noise_rms = (!uw.is_empty() && rw.iter().all(|&v| v == rw[0]))
+    let torque_noise_rms = held
         .then(|| (uw.iter().map(|v| (v - um) * (v - um)).sum::<f64>() / uw.len() as f64).sqrt());
 
     Metrics {

@@ -13,38 +13,15 @@ use stiction_sim::{
 };
 
 use crate::experiment::Experiment;
-use crate::input::{InputError, controller_request};
+use crate::input::controller_request;
 use crate::model::DriveModel;
+use crate::run::Failure;
 use crate::scenario::ScenarioError;
 use crate::units::Units;
 
-/// A replay that cannot run: bad input (the model does not fit the experiment) or a failed run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ReplayError {
-    /// The model or the controller does not fit the experiment.
-    #[error("{0}")]
-    Input(String),
-    /// The simulation failed (diverged, work budget).
-    #[error("replay failed: {0}")]
-    Run(String),
-}
-
-impl ReplayError {
-    /// `true` for bad input, `false` for a failed run.
-    pub fn is_input_error(&self) -> bool {
-        matches!(self, ReplayError::Input(_))
-    }
-}
-
-impl From<InputError> for ReplayError {
-    fn from(e: InputError) -> Self {
-        ReplayError::Input(e.0)
-    }
-}
-
 /// Relative errors of a replay against the record, percent.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReplayErrors {
+pub struct Failures {
     /// Filtered position.
     pub position_error_percent: f64,
     /// Filtered speed.
@@ -75,7 +52,7 @@ pub struct Replay {
     /// Simulated friction, N (N m).
     pub friction: Vec<f64>,
     /// The errors.
-    pub errors: ReplayErrors,
+    pub errors: Failures,
     /// Integration work of the run.
     pub work: u64,
 }
@@ -145,9 +122,21 @@ impl ReplaySetup {
     /// Prepares the replay of `exp` with models in `units` (the model file's units: the same
     /// system as the experiment's axis). `tm` is the model's `TM` (per-unit), used only for the
     /// controller's exact-loop analysis, which the replay does not need to pass.
-    pub fn new(exp: &Experiment, units: Units, tm: f64, tei: f64) -> Result<Self, ReplayError> {
+    pub fn new(exp: &Experiment, units: Units, tm: f64, tei: f64) -> Result<Self, Failure> {
+        Self::with_measured(exp, units, tm, tei, None)
+    }
+
+    /// As [`ReplaySetup::new`], with the measured position already filtered and differenced as
+    /// [`filtered_motion`] does (`(position, speed)`), by a caller that needed it too.
+    pub(crate) fn with_measured(
+        exp: &Experiment,
+        units: Units,
+        tm: f64,
+        tei: f64,
+        measured: Option<(Vec<f64>, Vec<f64>)>,
+    ) -> Result<Self, Failure> {
         if units.system != exp.axis.system {
-            return Err(ReplayError::Input(format!(
+            return Err(Failure::Input(format!(
                 "the model is written in {} units, the experiment's axis in {}: a replay needs \
                  both in the same units",
                 describe(&units),
@@ -163,7 +152,7 @@ impl ReplaySetup {
         };
         let req = controller_request(&exp.controller, drive, exp.mode, &units)?;
         let design = evaluate(&req).map_err(|e| {
-            ReplayError::Input(format!(
+            Failure::Input(format!(
                 "controller: {}",
                 ScenarioError::Design {
                     structure: "drive".into(),
@@ -183,9 +172,11 @@ impl ReplaySetup {
         let injected = exp.injected().map(|v| sampled(v, t, 1.0));
         let injected_values = exp.injected().map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
         let lowpass = (exp.identify.lowpass_hz, exp.identify.lowpass_order);
-        let (measured_position_filtered, measured_speed) =
-            filtered_motion(exp.position(), t, lowpass.0, lowpass.1)
-                .map_err(|e| ReplayError::Input(format!("record: {e}")))?;
+        let (measured_position_filtered, measured_speed) = match measured {
+            Some(m) => m,
+            None => filtered_motion(exp.position(), t, lowpass.0, lowpass.1)
+                .map_err(|e| Failure::Input(format!("record: {e}")))?,
+        };
         Ok(Self {
             units,
             cascade: design.cascade,
@@ -220,7 +211,7 @@ impl ReplaySetup {
     }
 
     /// Runs the replay with `model` (which must be in this setup's units).
-    pub fn run(&self, model: &DriveModel) -> Result<Replay, ReplayError> {
+    pub fn run(&self, model: &DriveModel) -> Result<Replay, Failure> {
         let sim = self.simulate(model)?;
         let (position_filtered, speed) = filtered_motion(
             &sim.position,
@@ -228,8 +219,8 @@ impl ReplaySetup {
             self.lowpass.0,
             self.lowpass.1,
         )
-        .map_err(ReplayError::Run)?;
-        let errors = ReplayErrors {
+        .map_err(|e| Failure::Run(format!("replay failed: {e}")))?;
+        let errors = Failures {
             position_error_percent: relative_error_percent(
                 &self.measured_position_filtered,
                 &position_filtered,
@@ -254,9 +245,9 @@ impl ReplaySetup {
 
     /// The simulation alone: measured position, control, force and friction (the output-error
     /// fit's residuals need no filtering).
-    pub fn simulate(&self, model: &DriveModel) -> Result<Simulated, ReplayError> {
+    pub fn simulate(&self, model: &DriveModel) -> Result<Simulated, Failure> {
         if model.units != self.units {
-            return Err(ReplayError::Input(
+            return Err(Failure::Input(
                 "the model's units differ from the replay's".into(),
             ));
         }
@@ -273,23 +264,25 @@ impl ReplaySetup {
             ..EngineConfig::default()
         };
         let engine = Engine::new(model.plant.clone(), model.friction, config)
-            .map_err(|e| ReplayError::Input(format!("model: {e}")))?;
+            .map_err(|e| Failure::Input(format!("model: {e}")))?;
         let mut ctl = CascadeController::try_new(self.cascade)
-            .map_err(|e| ReplayError::Input(format!("controller: {e}")))?;
+            .map_err(|e| Failure::Input(format!("controller: {e}")))?;
         if let Some(s) = &self.injected {
             ctl = ctl
                 .with_injected(s.clone())
-                .map_err(|e| ReplayError::Input(format!("record: {e}")))?;
+                .map_err(|e| Failure::Input(format!("record: {e}")))?;
         }
         let tr = engine
             .run(&mut ctl, &self.reference, self.duration)
-            .map_err(|e: SimError| ReplayError::Run(e.to_string()))?;
+            .map_err(|e: SimError| Failure::Run(format!("replay failed: {e}")))?;
         let nc = tr.channel_names.len();
         let j = tr
             .channel_names
             .iter()
             .position(|n| *n == "output")
-            .ok_or_else(|| ReplayError::Run("the controller reports no output".into()))?;
+            .ok_or_else(|| {
+                Failure::Run("replay failed: the controller reports no output".into())
+            })?;
         let control = (0..tr.len())
             .map(|k| -((-tr.channels[k * nc + j]) - self.injected_values[k]))
             .collect();
@@ -336,6 +329,6 @@ fn describe(u: &Units) -> String {
 }
 
 /// Replays `exp` with `model`.
-pub fn replay(exp: &Experiment, model: &DriveModel) -> Result<Replay, ReplayError> {
+pub fn replay(exp: &Experiment, model: &DriveModel) -> Result<Replay, Failure> {
     ReplaySetup::new(exp, model.units, model.plant.tm, model.plant.tei)?.run(model)
 }

@@ -7,20 +7,12 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 use stiction_workbench::experiment::Experiment;
 use stiction_workbench::export::{self, Num};
-use stiction_workbench::replay::{Replay, ReplayError};
+use stiction_workbench::replay::Replay;
 use stiction_workbench::{Failure, Scenario, StructureResult, input, prepare, slug};
 
 use crate::output::Out;
 use crate::plot::{self, XyPanel};
 use crate::progress::run_prepared;
-
-pub fn failure(e: ReplayError) -> Failure {
-    if e.is_input_error() {
-        Failure::Input(e.to_string())
-    } else {
-        Failure::Run(e.to_string())
-    }
-}
 
 /// `stiction record SCENARIO --out DIR`: every structure's run as a lab record, `DIR/<structure>.csv`.
 pub fn record(file: &Path, out: &Path, force: bool) -> Result<String, Failure> {
@@ -194,7 +186,7 @@ pub fn replay(
         inputs: &inputs,
     };
     dest.check()?;
-    let r = stiction_workbench::replay::replay(&exp, &model).map_err(failure)?;
+    let r = stiction_workbench::replay::replay(&exp, &model)?;
     let svg = replay_svg(&exp, &r).map_err(Failure::Run)?;
     let mut js = json!({
         "experiment": exp.name,
@@ -350,27 +342,24 @@ fn identification_svg(exp: &Experiment, id: &Identification) -> Result<String, S
     plot::xy_svg(&format!("identification: {}", exp.name), &panels)
 }
 
-fn cond(c: Option<f64>) -> String {
-    c.map_or("- (rank deficient)".into(), |c| format!("{c:.3}"))
+/// A parameter's value, std and relative std (%) as table cells (`-` where there is none).
+fn value_cells(p: &Parameter) -> [String; 3] {
+    [
+        format!("{}", Num(p.value)),
+        p.std.map_or("-".into(), |v| format!("{}", Num(v))),
+        p.rel_std_percent.map_or("-".into(), |v| format!("{v:.2}")),
+    ]
 }
 
-fn inline(svg: &str) -> &str {
-    svg.find("<svg").map_or(svg, |i| &svg[i..])
+fn cond(c: Option<f64>) -> String {
+    c.map_or("- (rank deficient)".into(), |c| format!("{c:.3}"))
 }
 
 fn report_html(exp: &Experiment, id: &Identification, id_svg: &str, replay_svg: &str) -> String {
     use crate::report::{esc, html_table};
     use std::fmt::Write as _;
     let u = exp.axis.units();
-    let mut s = String::from(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>stiction: identification</title><style>\
-         body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
-         table{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}\
-         th,td{border:1px solid #bbb;padding:3px 7px}td{text-align:right}\
-         thead th{background:#eee}.note{color:#555}.bad{color:#b00}svg{max-width:100%;height:auto}\
-         </style></head><body>\n",
-    );
+    let mut s = crate::report::page_start("stiction: identification");
     let _ = writeln!(s, "<h1>Identification: {}</h1>", esc(&exp.name));
     if !exp.description.is_empty() {
         let _ = writeln!(s, "<p>{}</p>", esc(&exp.description));
@@ -414,12 +403,9 @@ fn report_html(exp: &Experiment, id: &Identification, id_svg: &str, replay_svg: 
                 } else {
                     ""
                 };
-                vec![
-                    format!("{}{bad}", p.name),
-                    format!("{}", Num(p.value)),
-                    p.std.map_or("-".into(), |v| format!("{}", Num(v))),
-                    p.rel_std_percent.map_or("-".into(), |v| format!("{v:.2}")),
-                ]
+                let mut row = vec![format!("{}{bad}", p.name)];
+                row.extend(value_cells(p));
+                row
             })
             .collect();
         s.push_str(&html_table(
@@ -446,9 +432,9 @@ fn report_html(exp: &Experiment, id: &Identification, id_svg: &str, replay_svg: 
         );
     }
     s.push_str("<h2>Force and friction</h2><figure>");
-    s.push_str(inline(id_svg));
+    s.push_str(crate::report::inline_svg(id_svg));
     s.push_str("</figure>\n<h2>Replay of the chosen model</h2><figure>");
-    s.push_str(inline(replay_svg));
+    s.push_str(crate::report::inline_svg(replay_svg));
     s.push_str("</figure>\n</body></html>\n");
     s
 }
@@ -506,13 +492,7 @@ pub fn identify(
         inputs: &inputs,
     };
     dest.check()?;
-    let id = stiction_workbench::identify::identify(&exp, other.as_ref()).map_err(|e| {
-        if e.is_input_error() {
-            Failure::Input(e.to_string())
-        } else {
-            Failure::Run(e.to_string())
-        }
-    })?;
+    let id = stiction_workbench::identify::identify(&exp, other.as_ref())?;
     let c = id.chosen();
     let mut model = c.model.clone();
     model.description = format!(
@@ -550,17 +530,14 @@ pub fn identify(
             .parameters
             .iter()
             .map(|p| {
-                vec![
-                    p.name.clone(),
-                    format!("{}", Num(p.value)),
-                    p.std.map_or("-".into(), |v| format!("{}", Num(v))),
-                    p.rel_std_percent.map_or("-".into(), |v| format!("{v:.2}")),
-                    if p.is_badly_identified() {
-                        "BAD".into()
-                    } else {
-                        String::new()
-                    },
-                ]
+                let mut row = vec![p.name.clone()];
+                row.extend(value_cells(p));
+                row.push(if p.is_badly_identified() {
+                    "BAD".into()
+                } else {
+                    String::new()
+                });
+                row
             })
             .collect();
         s.push_str(&crate::output::table(

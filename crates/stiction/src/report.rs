@@ -298,16 +298,30 @@ pub fn reading(sr: &ScenarioResult) -> String {
     out
 }
 
+/// The start of a self-contained HTML page, through `<body>`: the one style of every report.
+pub fn page_start(title: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>{}</title><style>\
+         body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}\
+         table{{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}}\
+         th,td{{border:1px solid #bbb;padding:3px 7px}}td{{text-align:right}}\
+         thead th{{background:#eee}}.note{{color:#555}}svg{{max-width:100%;height:auto}}\
+         details{{overflow-x:auto}}</style></head><body>\n",
+        esc(title)
+    )
+}
+
+/// An SVG document without its XML prolog, to inline into a page.
+pub fn inline_svg(svg: &str) -> &str {
+    svg.find("<svg").map_or(svg, |i| &svg[i..])
+}
+
 /// The whole report.
 pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
-    let mut s = String::from(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>stiction: friction compensation comparison (simulated)</title><style>\
-         body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
-         table{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}\
-         th,td{border:1px solid #bbb;padding:3px 7px}td{text-align:right}\
-         thead th{background:#eee}.note{color:#555}svg{max-width:100%;height:auto}details{overflow-x:auto}\
-         </style></head><body>\n<h1>Friction compensation: comparison of structures A, B, C</h1>\n\
+    let mut s = page_start("stiction: friction compensation comparison (simulated)");
+    s.push_str(
+        "<h1>Friction compensation: comparison of structures A, B, C</h1>\n\
          <p class=\"note\">All results are <b>simulated</b> (stiction-sim: exact stick-slip, \
          sampled-data engine, the stiction-control cascade). Drives and friction parameters are \
          the project's choices, not measurements. Structures: A = P position + modified PI speed \
@@ -358,7 +372,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         s.push_str(&html_table(&h, &rows));
         s.push_str("</details>\n");
         // Inline the SVG without its XML prolog.
-        let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+        let body = inline_svg(svg);
         s.push_str("<figure>");
         s.push_str(body);
         s.push_str("</figure>\n");

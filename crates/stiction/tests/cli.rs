@@ -1740,6 +1740,34 @@ fn bad_experiments_and_records_are_refused_with_the_key_file_and_column() {
             base.replace("[axis]", "[axis]\nmass = 3.0"),
             "unknown key `mass`",
         ),
+        (
+            base.replace("decimation = 10", "decimation = 10\nmax_simulations = 10"),
+            "identify.max_simulations must be an integer in [80, 10000]",
+        ),
+        (
+            base.replace("decimation = 10", "decimation = 0"),
+            "identify.decimation must be an integer in [1, 1000]",
+        ),
+        (
+            base.replace("decimation = 10", "decimation = 10\nlowpass_order = 9"),
+            "identify.lowpass_order must be an integer in [1, 8]",
+        ),
+        (
+            base.replace("decimation = 10", "decimation = 10\nrated_torque = 5.0"),
+            "identify.rated_torque does not apply",
+        ),
+        (
+            base.replace("time = \"t\"", "time = \"t\"\ntime_tolerance = 0.9"),
+            "record.time_tolerance must be in (0, 0.5]",
+        ),
+        (
+            base.replace("time = \"t\"", "time = \"t\"\nposition_scale = 0.0"),
+            "record.position_scale must be non-zero",
+        ),
+        (
+            base.replace("tei = 0.0005", "tei = 2.0"),
+            "axis.tei must be in (0, 1] s",
+        ),
     ];
     for (i, (text, want)) in cases.iter().enumerate() {
         let p = write(dir.path(), &format!("e{i}.toml"), text);

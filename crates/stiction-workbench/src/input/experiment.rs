@@ -8,14 +8,14 @@ use stiction_design::{DesignRequest, Drive, LoopMode, SpeedControllerForm};
 
 use super::{
     InputError, RawStructure, bad, choose, describe_toml_error, not_for, read_capped, request,
-    speed_filter, to_f64_check,
+    si_system, speed_filter, to_f64_check,
 };
 use crate::experiment::{
     Axis, Columns, DriveController, Experiment, FrictionKind, IdentifySpec, Method,
 };
 use crate::message::num;
 use crate::record::{DEFAULT_TIME_TOLERANCE, Record, RecordRequest};
-use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
+use crate::units::{UnitSystem, Units};
 use stiction_identify::{default_decimation, default_lowpass_hz};
 
 /// An experiment file. Keys: the README's "Experiment files" section.
@@ -132,35 +132,13 @@ pub fn load_experiment(path: &Path) -> Result<Experiment, InputError> {
 }
 
 fn system_of(a: &RawAxis) -> Result<UnitSystem, InputError> {
-    match choose("axis.kind", &a.kind, &["linear", "rotary"])? {
-        "linear" => {
-            choose(
-                "axis.position",
-                a.position.as_deref().unwrap_or("m"),
-                &["m"],
-            )?;
-            choose("axis.speed", a.speed.as_deref().unwrap_or("m/s"), &["m/s"])?;
-            Ok(UnitSystem::Linear)
-        }
-        _ => Ok(UnitSystem::Rotary {
-            position: match choose(
-                "axis.position",
-                a.position.as_deref().unwrap_or("rad"),
-                &["rad", "rev"],
-            )? {
-                "rev" => RotaryPosition::Rev,
-                _ => RotaryPosition::Rad,
-            },
-            speed: match choose(
-                "axis.speed",
-                a.speed.as_deref().unwrap_or("rad/s"),
-                &["rad/s", "rpm"],
-            )? {
-                "rpm" => RotarySpeed::Rpm,
-                _ => RotarySpeed::RadPerSecond,
-            },
-        }),
-    }
+    let kind = choose("axis.kind", &a.kind, &["linear", "rotary"])?;
+    si_system(
+        "axis",
+        kind == "linear",
+        a.position.as_deref(),
+        a.speed.as_deref(),
+    )
 }
 
 fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
