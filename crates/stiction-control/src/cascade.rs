@@ -182,13 +182,25 @@ impl<F: Real> Cascade<F> {
     /// `m1R[k-1]`.
     #[inline]
     pub fn update(&self, state: &mut CascadeState<F>, input: CascadeInput<F>) -> CascadeOutput<F> {
+        self.update_with(state, input, |_| Extras::NONE)
+    }
+
+    /// [`Cascade::update`] with the additions of a compensation, decided by `extras` from the
+    /// measured speed and the position error of this sample.
+    #[inline(always)]
+    pub(crate) fn update_with(
+        &self,
+        state: &mut CascadeState<F>,
+        input: CascadeInput<F>,
+        extras: impl FnOnce(Measured<F>) -> Extras<F>,
+    ) -> CascadeOutput<F> {
         // Why the dispatch: the payload of an absent part (`dob: None`) is uninitialized memory,
         // and the optimizer may speculatively multiply it (the result is discarded, but a
         // subnormal garbage value costs a microcode assist of ~100 cycles on x86; measured 4x
         // slower steps). Each copy of `step` reads only the parts that are present.
         match &self.dob {
-            Some(dob) => self.step(state, input, Some(dob)),
-            None => self.step(state, input, None),
+            Some(dob) => self.step(state, input, Some(dob), extras),
+            None => self.step(state, input, None, extras),
         }
     }
 
@@ -198,6 +210,7 @@ impl<F: Real> Cascade<F> {
         state: &mut CascadeState<F>,
         input: CascadeInput<F>,
         dob: Option<&DisturbanceObserver<F>>,
+        extras: impl FnOnce(Measured<F>) -> Extras<F>,
     ) -> CascadeOutput<F> {
         let speed_meas = self
             .differentiator
@@ -207,16 +220,30 @@ impl<F: Real> Cascade<F> {
             Mode::Position(p) => (true, p.ka),
             Mode::Speed => (false, F::ZERO),
         };
-        let speed_ref = if position_mode {
-            PositionP { ka }.update(
-                &mut PositionPState,
-                PositionPInput {
-                    reference: input.reference,
-                    position: input.position,
-                },
-            )
+        let position_error = if position_mode {
+            input.reference - input.position
         } else {
-            input.reference
+            F::ZERO
+        };
+        let x = extras(Measured {
+            speed_meas,
+            position_error,
+        });
+        let speed_ref = if position_mode {
+            let p = if x.dead_band {
+                F::ZERO
+            } else {
+                PositionP { ka }.update(
+                    &mut PositionPState,
+                    PositionPInput {
+                        reference: input.reference,
+                        position: input.position,
+                    },
+                )
+            };
+            add_signed_zero(p, x.speed_offset)
+        } else {
+            add_signed_zero(input.reference, x.speed_offset)
         };
         let accel_estimate = self.estimator.as_ref().map(|e| {
             e.update(
@@ -240,9 +267,14 @@ impl<F: Real> Cascade<F> {
                 // Absent parts contribute nothing (structure A has km = 0 and no DOB).
                 accel_torque: accel_estimate.unwrap_or(F::ZERO) * inv,
                 disturbance: disturbance_estimate.unwrap_or(F::ZERO) * inv,
+                feedforward: x.torque * inv,
+                hold_integral: x.hold_integral,
             },
         );
-        let controller_output = sc.output;
+        let controller_output = match x.output_override {
+            Some(torque) => torque * inv,
+            None => sc.output,
+        };
         // applied = u + injected, written as -((-u) - injected): bitwise u when injected = +0
         // (u + 0 would turn u = -0 into +0), and bitwise u + injected otherwise (rounding is
         // symmetric), except that an exact cancellation gives -0 instead of +0.
@@ -282,6 +314,47 @@ impl<F: Real> Cascade<F> {
     const fn uses_torque_ref_prev(&self) -> bool {
         matches!(self.estimator, Some(AccelerationEstimator::Observer(_)))
     }
+}
+
+/// What a compensation measured this sample sees ([`Cascade::update_with`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Measured<F> {
+    /// `wm[k]`.
+    pub speed_meas: F,
+    /// `aR[k] - am[k]` in position mode, 0 in speed mode.
+    pub position_error: F,
+}
+
+/// What a compensation adds to one cascade step ([`Cascade::update_with`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Extras<F> {
+    /// Added to `wR[k]` (per-unit speed).
+    pub speed_offset: F,
+    /// The position error counts as zero for the position controller.
+    pub dead_band: bool,
+    /// Added to the torque reference before the limit (per-unit torque).
+    pub torque: F,
+    /// The speed controller's integral is held.
+    pub hold_integral: bool,
+    /// Replaces the limited speed-controller output (per-unit torque).
+    pub output_override: Option<F>,
+}
+
+impl<F: Real> Extras<F> {
+    /// Nothing added: the paper's cascade.
+    pub const NONE: Self = Self {
+        speed_offset: F::ZERO,
+        dead_band: false,
+        torque: F::ZERO,
+        hold_integral: false,
+        output_override: None,
+    };
+}
+
+/// `x + y`, but bitwise `x` when `y = +0` (`-0 + 0` would give `+0`).
+#[inline(always)]
+fn add_signed_zero<F: Real>(x: F, y: F) -> F {
+    -((-x) - y)
 }
 
 /// Visit the active state entries of `state` for `cascade`, in export order, with a flag saying

@@ -83,10 +83,13 @@ pub struct SpeedControllerParams<F> {
 /// `e = wR[k] - wm[k]` and the estimates converted by the cascade (`mae/g`, `m2e/g`):
 ///
 /// ```text
-/// Ip:  I[k] = I[k-1] + (T/TI) e     u = I[k] - Kw wm[k] - Km mae/g + m2e/g
-/// Pi:  I[k] = I[k-1] + (T/TI) e     u = I[k] + Kw e     - Km mae/g + m2e/g
-/// P:   (no integral)                u =        Kw e     - Km mae/g + m2e/g
+/// Ip:  I[k] = I[k-1] + (T/TI) e     u = I[k] - Kw wm[k] - Km mae/g + m2e/g + ff
+/// Pi:  I[k] = I[k-1] + (T/TI) e     u = I[k] + Kw e     - Km mae/g + m2e/g + ff
+/// P:   (no integral)                u =        Kw e     - Km mae/g + m2e/g + ff
 /// ```
+///
+/// `ff` is a further feedforward in controller units (`0` in the paper's structures); with
+/// `hold_integral` the integral keeps `I[k] = I[k-1]`.
 ///
 /// The integral is updated **before** the output with the current error. The output is then
 /// limited to `|u| <= output_limit`, with the anti-windup of [`AntiWindup`]. Positive output drives
@@ -127,10 +130,17 @@ pub struct SpeedControllerInput<F> {
     /// `m2e[k]/g`, the estimated disturbance torque fed forward, in controller units (`0` without
     /// a DOB).
     pub disturbance: F,
+    /// Further torque fed forward before the limit, in controller units (friction compensation,
+    /// reference feedforward, dither; `0` without).
+    pub feedforward: F,
+    /// `true`: the integral is held at `I[k-1]` this sample (not advanced, no anti-windup
+    /// correction); a hunting measure near the target.
+    pub hold_integral: bool,
 }
 
 /// Breakdown of one step of [`SpeedController`]: `unlimited = integral + proportional +
-/// acceleration + disturbance` (without the integral in the `P` form), `output = clamp(unlimited)`.
+/// acceleration + disturbance + feedforward` (without the integral in the `P` form),
+/// `output = clamp(unlimited)`.
 /// All in controller units.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SpeedControllerOutput<F> {
@@ -142,6 +152,8 @@ pub struct SpeedControllerOutput<F> {
     pub acceleration: F,
     /// `+m2e[k]/g`.
     pub disturbance: F,
+    /// The further feedforward of the input.
+    pub feedforward: F,
     /// The sum before the limit.
     pub unlimited: F,
     /// `u[k]`, the limited output (equal to `unlimited` without a limit).
@@ -226,9 +238,17 @@ impl<F: Real> SpeedController<F> {
         };
         let acceleration = -(self.km * input.accel_torque);
         let disturbance = input.disturbance;
-        let rest = proportional + acceleration + disturbance;
+        let feedforward = input.feedforward;
+        // `-((-x) - ff)` is bitwise `x` when `ff = +0` (`x + 0` would turn `-0` into `+0`).
+        let rest = -((-(proportional + acceleration + disturbance)) - feedforward);
+        let hold = input.hold_integral;
+        let increment = if hold { F::ZERO } else { increment };
         let (mut integral, mut unlimited) = if has_integral {
-            let integral = state.integral + increment;
+            let integral = if hold {
+                state.integral
+            } else {
+                state.integral + increment
+            };
             (integral, integral + rest)
         } else {
             (F::ZERO, rest)
@@ -253,6 +273,7 @@ impl<F: Real> SpeedController<F> {
                 proportional,
                 acceleration,
                 disturbance,
+                feedforward,
                 unlimited,
                 output: unlimited,
                 saturated: false,
@@ -292,7 +313,7 @@ impl<F: Real> SpeedController<F> {
         } else {
             (unlimited, false)
         };
-        if has_integral {
+        if has_integral && !hold {
             state.integral = if back_calculation {
                 integral + back_gain * (output - unlimited)
             } else {
@@ -304,6 +325,7 @@ impl<F: Real> SpeedController<F> {
             proportional,
             acceleration,
             disturbance,
+            feedforward,
             unlimited,
             output,
             saturated,

@@ -54,6 +54,52 @@ pub enum Param {
     DobPole,
     /// `DisturbanceObserver::gain`
     DobGain,
+    /// `FrictionCurve::coulomb`
+    CurveCoulomb,
+    /// `FrictionCurve::breakaway`
+    CurveBreakaway,
+    /// `FrictionCurve::viscous`
+    CurveViscous,
+    /// `FrictionCurve::stribeck_speed`
+    CurveStribeckSpeed,
+    /// `FrictionCurve::exponent`
+    CurveExponent,
+    /// `FrictionFeedforward::zero_speed_band`
+    ZeroSpeedBand,
+    /// `LugreObserver::sigma0`
+    LugreSigma0,
+    /// `LugreObserver::sigma1`
+    LugreSigma1,
+    /// the sampling time `T` of a compensation (s)
+    SampleTime,
+    /// `ReferenceFeedforward::speed_gain`
+    SpeedFeedforwardGain,
+    /// `ReferenceFeedforward::acceleration_gain`
+    AccelerationFeedforwardGain,
+    /// `Dither::amplitude`
+    DitherAmplitude,
+    /// `Dither::cycles_per_sample`
+    DitherFrequency,
+    /// the target band of a hunting measure (`IntegratorFreeze::band`, `Knock::band`)
+    HuntingBand,
+    /// `Knock::zone`
+    KnockZone,
+    /// `Knock::tm_tb`
+    KnockInertia,
+    /// `Knock::current_lag`
+    KnockCurrentLag,
+    /// `Knock::max_amplitude`
+    KnockMaxAmplitude,
+    /// `Knock::max_pulse_samples`
+    KnockMaxPulseSamples,
+    /// `Knock::rest_samples`
+    KnockRestSamples,
+    /// `Knock::rest_speed`
+    KnockRestSpeed,
+    /// CompensatedCascade::hunting (a hunting measure)
+    HuntingMeasure,
+    /// `ReferenceFeedforward::position_reference` against the cascade's mode
+    ReferenceKind,
 }
 
 impl Param {
@@ -84,6 +130,29 @@ impl Param {
             Param::ObserverOutU => "observer out_u",
             Param::DobPole => "disturbance observer pole",
             Param::DobGain => "disturbance observer gain",
+            Param::CurveCoulomb => "friction curve coulomb",
+            Param::CurveBreakaway => "friction curve breakaway",
+            Param::CurveViscous => "friction curve viscous",
+            Param::CurveStribeckSpeed => "friction curve stribeck_speed",
+            Param::CurveExponent => "friction curve exponent",
+            Param::ZeroSpeedBand => "zero_speed_band",
+            Param::LugreSigma0 => "lugre sigma0",
+            Param::LugreSigma1 => "lugre sigma1",
+            Param::SampleTime => "sample_time",
+            Param::SpeedFeedforwardGain => "speed feedforward gain",
+            Param::AccelerationFeedforwardGain => "acceleration feedforward gain",
+            Param::DitherAmplitude => "dither amplitude",
+            Param::DitherFrequency => "dither cycles_per_sample",
+            Param::HuntingBand => "hunting band",
+            Param::KnockZone => "knock zone",
+            Param::KnockInertia => "knock tm_tb",
+            Param::KnockCurrentLag => "knock current_lag",
+            Param::KnockMaxAmplitude => "knock max_amplitude",
+            Param::KnockMaxPulseSamples => "knock max_pulse_samples",
+            Param::KnockRestSamples => "knock rest_samples",
+            Param::KnockRestSpeed => "knock rest_speed",
+            Param::HuntingMeasure => "hunting measure",
+            Param::ReferenceKind => "reference feedforward position_reference",
         }
     }
 
@@ -101,6 +170,12 @@ impl Param {
             Param::FirTaps => "must be in 1..=8",
             Param::FirCoefficients => "must sum to 1 (unit gain for a constant speed)",
             Param::OutputGain => "must have a finite, nonzero reciprocal",
+            Param::CurveBreakaway => "must be >= the Coulomb torque",
+            Param::CurveCoulomb => "must be > 0 for the LuGre observer (g(w) > 0)",
+            Param::DitherFrequency => "must be in (0, 0.5] cycles per sample (below Nyquist)",
+            Param::KnockZone => "must be > the hunting band",
+            Param::KnockMaxAmplitude => "must be > the breakaway torque",
+            Param::KnockMaxPulseSamples | Param::KnockRestSamples => "must be in 1..=1000",
             _ => "is out of range",
         }
     }
@@ -110,6 +185,9 @@ impl Param {
         match self {
             Param::Km => "must be 0 when the cascade has no acceleration estimator",
             Param::TOverTi => "must be 0 for the P speed controller (it has no integral)",
+            Param::HuntingMeasure => "needs position mode and a speed controller with an integral",
+            Param::SpeedFeedforwardGain => "must be 0 in speed mode (the reference is the speed)",
+            Param::ReferenceKind => "must match the cascade's mode (true in position mode)",
             _ => "is inconsistent with the rest of the configuration",
         }
     }

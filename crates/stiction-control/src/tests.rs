@@ -50,6 +50,7 @@ fn sc_input<F: Real>(wr: f64, wm: f64, mae: f64, m2e: f64) -> SpeedControllerInp
         speed_meas: f(wm),
         accel_torque: f(mae),
         disturbance: f(m2e),
+        ..Default::default()
     }
 }
 
@@ -414,6 +415,7 @@ fn controller_non_finite_passes<F: Real>() {
                                 speed_meas: x[1],
                                 accel_torque: x[2],
                                 disturbance: x[3],
+                                ..Default::default()
                             },
                         );
                         // Never clamped to a finite value: the engine must see it.

@@ -615,6 +615,7 @@ fn all_components_finite<F: Real>(
                 speed_meas: wm,
                 accel_torque: u,
                 disturbance: m,
+                ..Default::default()
             },
         );
         prop_assert!(o.output.is_finite() && o.unlimited.is_finite() && ps.integral.is_finite());
@@ -775,6 +776,7 @@ proptest! {
         }).unwrap();
         let inp = |v: [f64; 4]| SpeedControllerInput {
             speed_ref: v[0], speed_meas: v[1], accel_torque: v[2], disturbance: v[3],
+            ..Default::default()
         };
         let step = |i0: f64, v: [f64; 4]| {
             let mut s = SpeedControllerState { integral: i0 };
@@ -1134,6 +1136,7 @@ fn cascade_equals_composition<F: Real>() {
                         speed_meas: wm,
                         accel_torque: mae.unwrap_or(F::ZERO) * inv,
                         disturbance: m2e.unwrap_or(F::ZERO) * inv,
+                        ..Default::default()
                     },
                 );
                 let applied = sc.output + inp.injected;

@@ -15,12 +15,14 @@ use stiction_sim::friction::{CoulombViscous, FrictionModel, Karnopp, LuGre, Stri
 use stiction_sim::plant::{Cogging, Plant};
 use stiction_sim::{EngineConfig, Noise, Signal};
 
+use crate::compensation::{Compensation, HuntingSpec};
 use crate::message::num;
 use crate::metrics::{DEFAULT_STICK_SPEED, FIELD_NAMES};
 use crate::ranges::{self, schema as sb};
 use crate::scenario::{Scenario, StructureSpec};
 use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
 
+mod compensation;
 mod experiment;
 mod plausible;
 
@@ -288,6 +290,11 @@ struct RawStructure {
     #[schemars(range(min = sb::OUTPUT_LIMIT.0, max = sb::OUTPUT_LIMIT.1))]
     output_limit: Option<f64>,
     injected: Option<RawSignal>,
+    friction_feedforward: Option<compensation::RawFrictionFeedforward>,
+    lugre_observer: Option<compensation::RawLugreObserver>,
+    reference_feedforward: Option<compensation::RawReferenceFeedforward>,
+    hunting: Option<compensation::RawHunting>,
+    dither: Option<compensation::RawDither>,
 }
 
 impl RawStructure {
@@ -1073,6 +1080,7 @@ fn convert(
                     name: s.name(),
                     request: r,
                     injected: None,
+                    compensation: Compensation::default(),
                 }
             })
             .collect()
@@ -1081,9 +1089,41 @@ fn convert(
             .iter()
             .enumerate()
             .map(|(i, s)| {
+                let request = request(i + 1, s, ddrive, mode, torque_limit, &units)?;
+                let context = compensation::Context {
+                    prefix: format!("structure[{}]", i + 1),
+                    mode,
+                    friction: &friction,
+                    units: &units,
+                    quantum,
+                    drive: ddrive,
+                    torque_limit,
+                };
+                let compensation = compensation::compensation(
+                    &context,
+                    &compensation::RawCompensation {
+                        friction_feedforward: s.friction_feedforward.as_ref(),
+                        lugre_observer: s.lugre_observer.as_ref(),
+                        reference_feedforward: s.reference_feedforward.as_ref(),
+                        hunting: s.hunting.as_ref(),
+                        dither: s.dither.as_ref(),
+                    },
+                )?;
+                let form = request.gains.map_or(SpeedControllerForm::Ip, |g| g.form);
+                if matches!(compensation.hunting, Some(HuntingSpec::Freeze { .. }))
+                    && !form.has_integral()
+                {
+                    return Err(bad(format!(
+                        "structure[{}].hunting.measure = \"{}\" needs a speed controller with \
+                         an integral (speed_controller = \"i-p\" or \"pi\")",
+                        i + 1,
+                        s.hunting.as_ref().map_or("", |h| h.measure.as_str())
+                    )));
+                }
                 Ok(StructureSpec {
                     name: s.name.clone(),
-                    request: request(i + 1, s, ddrive, mode, torque_limit, &units)?,
+                    request,
+                    compensation,
                     injected: match &s.injected {
                         Some(sig) => {
                             not_for(

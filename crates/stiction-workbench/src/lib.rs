@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod compensation;
 pub mod experiment;
 pub mod export;
 pub mod identified;

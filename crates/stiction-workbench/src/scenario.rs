@@ -20,6 +20,7 @@ use stiction_sim::{
     SimError, Trace,
 };
 
+use crate::compensation::Compensation;
 use crate::message::{fixed, num};
 use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::ranges::MAX_NAME_CHARS;
@@ -35,6 +36,8 @@ pub struct StructureSpec {
     /// A test signal added at the controller output (controller units, after the limit), as in
     /// an identification experiment; `None` in normal operation.
     pub injected: Option<Signal>,
+    /// Friction compensation added to the designed cascade (none: the paper's structure).
+    pub compensation: Compensation,
 }
 
 /// A validated scenario. Build it with a struct literal, then call [`Scenario::validate`]
@@ -561,12 +564,15 @@ impl Scenario {
         };
         let engine = Engine::new(self.plant.clone(), self.friction, self.engine)
             .map_err(|e| err(SimError::Param(e)))?;
-        let mut ctl = CascadeController::try_new(design.cascade).map_err(|error| {
-            ScenarioError::Controller {
-                structure: name.clone(),
-                error,
-            }
-        })?;
+        let controller_error = |error| ScenarioError::Controller {
+            structure: name.clone(),
+            error,
+        };
+        let compensated = self.structures[i]
+            .compensation
+            .build(design.cascade, &self.structures[i].request.drive)
+            .map_err(controller_error)?;
+        let mut ctl = CascadeController::try_compensated(compensated).map_err(controller_error)?;
         if let Some(sig) = &self.structures[i].injected {
             ctl = ctl
                 .with_injected(sig.clone())
@@ -614,9 +620,16 @@ impl Scenario {
                 .channel_names
                 .iter()
                 .map(|n| match *n {
-                    "speed_ref" | "speed_meas" => ws,
-                    "accel_estimate" | "disturbance_estimate" => ms,
-                    "saturated" => 1.0,
+                    "speed_ref" | "speed_meas" | "speed_feedforward" => ws,
+                    "accel_estimate"
+                    | "disturbance_estimate"
+                    | "compensation"
+                    | "friction_feedforward"
+                    | "lugre_estimate"
+                    | "acceleration_feedforward"
+                    | "dither"
+                    | "knock" => ms,
+                    "saturated" | "integral_held" => 1.0,
                     _ => ms * output_gain,
                 })
                 .collect();
@@ -715,6 +728,7 @@ pub fn default_step(amplitude: f64) -> Scenario {
             name: s.name(),
             request: DesignRequest::new(drive, LoopMode::Position, s),
             injected: None,
+            compensation: Compensation::default(),
         })
         .collect();
     Scenario {
