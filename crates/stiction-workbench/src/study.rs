@@ -4,7 +4,7 @@ use crate::input::{self, InputError};
 use crate::scenario::Scenario;
 
 /// `(file name, contents)` of every built-in scenario, in report order.
-pub const FILES: [(&str, &str); 6] = [
+pub const FILES: [(&str, &str); 9] = [
     (
         "low-speed.toml",
         include_str!("../../../scenarios/low-speed.toml"),
@@ -28,6 +28,18 @@ pub const FILES: [(&str, &str); 6] = [
     (
         "virtual-lab.toml",
         include_str!("../../../scenarios/virtual-lab.toml"),
+    ),
+    (
+        "compensation-low-speed.toml",
+        include_str!("../../../scenarios/compensation-low-speed.toml"),
+    ),
+    (
+        "compensation-positioning.toml",
+        include_str!("../../../scenarios/compensation-positioning.toml"),
+    ),
+    (
+        "compensation-move.toml",
+        include_str!("../../../scenarios/compensation-move.toml"),
     ),
 ];
 

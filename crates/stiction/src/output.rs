@@ -401,25 +401,43 @@ pub fn short_name(name: &str) -> &str {
     name.split(" (").next().unwrap_or(name)
 }
 
-/// The study's main table: one row per structure, one column per scenario holding that
-/// scenario's headline metric. `None` unless every scenario has the same structures.
-pub fn study_rows(results: &[ScenarioResult]) -> Option<(Vec<String>, Vec<Vec<String>>)> {
-    let first = results.first()?;
+/// The scenarios with the same structures as the first one (the study's comparison of the
+/// paper's structures; scenarios of other structures, such as the compensation methods, have
+/// their own tables).
+fn shared(results: &[ScenarioResult]) -> Vec<&ScenarioResult> {
+    let Some(first) = results.first() else {
+        return Vec::new();
+    };
     let names: Vec<&str> = first
         .structures
         .iter()
         .map(|r| r.run.structure.as_str())
         .collect();
-    let same = results.iter().all(|r| {
-        r.structures.len() == names.len()
-            && r.structures
-                .iter()
-                .zip(&names)
-                .all(|(a, b)| a.run.structure == *b)
-    });
-    if !same {
+    results
+        .iter()
+        .filter(|r| {
+            r.structures.len() == names.len()
+                && r.structures
+                    .iter()
+                    .zip(&names)
+                    .all(|(a, b)| a.run.structure == *b)
+        })
+        .collect()
+}
+
+/// The study's main table: one row per structure, one column per scenario holding that
+/// scenario's headline metric, over the scenarios with the first one's structures. `None` with
+/// fewer than two such scenarios.
+pub fn study_rows(results: &[ScenarioResult]) -> Option<(Vec<String>, Vec<Vec<String>>)> {
+    let results = shared(results);
+    if results.len() < 2 {
         return None;
     }
+    let names: Vec<&str> = results[0]
+        .structures
+        .iter()
+        .map(|r| r.run.structure.as_str())
+        .collect();
     let mut header = vec!["structure".to_string()];
     header.extend(
         results
@@ -444,7 +462,7 @@ pub fn study_rows(results: &[ScenarioResult]) -> Option<(Vec<String>, Vec<Vec<St
 
 /// Which metric each column of [`study_rows`] shows.
 pub fn study_legend(results: &[ScenarioResult]) -> String {
-    results
+    shared(results)
         .iter()
         .map(|r| format!("{}: {}", short_name(&r.scenario.name), r.scenario.headline))
         .collect::<Vec<_>>()

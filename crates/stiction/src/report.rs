@@ -172,6 +172,56 @@ fn is_reference(r: &stiction_workbench::StructureResult) -> bool {
         == stiction_design::Structure::AccelerationFeedback(stiction_design::EstimatorKind::Ideal)
 }
 
+/// The headline metric of a structure, by magnitude. A limit cycle or oscillation that does not
+/// occur counts as amplitude 0 (the best outcome), not as a missing value.
+fn headline_value(r: &stiction_workbench::StructureResult, h: &str) -> Option<f64> {
+    let absent_is_zero = matches!(h, "limit_cycle_amplitude" | "oscillation_amplitude");
+    r.metrics
+        .get(h)
+        .map(f64::abs)
+        .or(absent_is_zero.then_some(0.0))
+}
+
+/// Which compensated structures (methods beyond the paper) beat A on the headline, and which
+/// make it worse; empty when the scenario has none.
+fn compensation_sentence(sr: &ScenarioResult) -> String {
+    let h = sr.scenario.headline.as_str();
+    let s = &sr.structures;
+    let Some(a) = headline_value(&s[0], h) else {
+        return String::new();
+    };
+    // Within 10 % of A counts as the same: a tenth is well beyond the run-to-run spread of a
+    // changed design and well below the differences the methods make.
+    let (mut better, mut same, mut worse) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, r) in s.iter().enumerate().skip(1) {
+        if sr.scenario.structures[i].compensation.is_empty() {
+            continue;
+        }
+        let Some(v) = headline_value(r, h) else {
+            continue;
+        };
+        let item = format!("{} ({})", r.run.structure, cell(Some(v)));
+        if v < 0.9 * a {
+            better.push(item);
+        } else if v > 1.1 * a {
+            worse.push(item);
+        } else {
+            same.push(item);
+        }
+    }
+    let mut out = String::new();
+    if !better.is_empty() {
+        let _ = write!(out, " Compensation better than A: {}.", better.join(", "));
+    }
+    if !same.is_empty() {
+        let _ = write!(out, " Within 10 % of A: {}.", same.join(", "));
+    }
+    if !worse.is_empty() {
+        let _ = write!(out, " Compensation worse than A: {}.", worse.join(", "));
+    }
+    out
+}
+
 /// The headline metric's sentence: the best structure that can be built, against A, and the
 /// reference structure beside it. Lower is better for every headline metric (by magnitude for
 /// a signed one).
@@ -179,7 +229,7 @@ fn headline_sentence(sr: &ScenarioResult) -> String {
     let s = &sr.structures;
     let h = sr.scenario.headline.as_str();
     let label = stiction_workbench::export::metric_label(&sr.scenario, h, h);
-    let value = |r: &stiction_workbench::StructureResult| r.metrics.get(h).map(f64::abs);
+    let value = |r: &stiction_workbench::StructureResult| headline_value(r, h);
     let a = &s[0];
     let best = s
         .iter()
@@ -221,6 +271,7 @@ pub fn reading(sr: &ScenarioResult) -> String {
         );
     }
     let mut out = headline_sentence(sr);
+    out.push_str(&compensation_sentence(sr));
     let best = s
         .iter()
         .filter(|r| !is_reference(r))
@@ -281,6 +332,18 @@ pub fn reading(sr: &ScenarioResult) -> String {
         out.push_str(" No structure ends in a limit cycle.");
     } else {
         let _ = write!(out, " Limit cycles: {}.", cycles.join(", "));
+    }
+    let oscillating: Vec<&str> = s
+        .iter()
+        .filter(|r| r.metrics.oscillation.is_some())
+        .map(|r| r.run.structure.as_str())
+        .collect();
+    if !oscillating.is_empty() {
+        let _ = write!(
+            out,
+            " Sustained oscillation without sticking: {}.",
+            oscillating.join(", ")
+        );
     }
     // The noise cost applies with a constant reference only (metrics: `torque_noise_rms`).
     let noisiest = s

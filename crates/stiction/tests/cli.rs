@@ -70,7 +70,7 @@ fn parse_csv(path: &Path) -> (Vec<String>, Vec<Vec<Option<f64>>>) {
 #[test]
 fn every_shipped_scenario_simulates_and_parses_back() {
     let files = shipped();
-    assert_eq!(files.len(), 6, "the built-in study has six scenarios");
+    assert_eq!(files.len(), 9, "the built-in study has nine scenarios");
     let tmp = tempfile::tempdir().unwrap();
     for f in &files {
         let out = tmp.path().join(f.file_stem().unwrap());
@@ -83,9 +83,12 @@ fn every_shipped_scenario_simulates_and_parses_back() {
             .success();
         let m = json(&out.join("metrics.json"));
         let structures = m["structures"].as_array().unwrap();
-        // Every structure of MODEL.md runs in each scenario: A, B with all five estimators, C.
-        assert_eq!(structures.len(), 7, "{}", f.display());
         let src = std::fs::read_to_string(f).unwrap();
+        // Every structure of MODEL.md runs in each scenario that lists none (A, B with all five
+        // estimators, C); a scenario with its own list runs that list.
+        let listed = src.matches("[[structure]]").count();
+        let expected = if listed == 0 { 7 } else { listed };
+        assert_eq!(structures.len(), expected, "{}", f.display());
         let t_sample: f64 = src
             .lines()
             .find_map(|l| l.trim().strip_prefix("sample_time = "))
@@ -94,11 +97,7 @@ fn every_shipped_scenario_simulates_and_parses_back() {
         for s in structures {
             let name = s["name"].as_str().unwrap();
             let kind = s["structure"].as_str().unwrap();
-            let slug: String = name
-                .to_ascii_lowercase()
-                .chars()
-                .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
-                .collect();
+            let slug = stiction_workbench::slug(name);
             let (header, rows) = parse_csv(&out.join(format!("{slug}.csv")));
             assert_eq!(header.join(","), CSV_COLUMNS);
             let duration = m["duration"].as_f64().unwrap();
@@ -279,7 +278,7 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
     names.sort();
     assert!(names.contains(&"report.html".to_string()));
     assert!(names.contains(&"metrics.json".to_string()));
-    assert_eq!(names.iter().filter(|n| n.ends_with(".svg")).count(), 6);
+    assert_eq!(names.iter().filter(|n| n.ends_with(".svg")).count(), 9);
     for n in &names {
         assert_eq!(
             std::fs::read(a.join(n)).unwrap(),
@@ -288,7 +287,7 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
         );
     }
     let html = std::fs::read_to_string(a.join("report.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 6, "figures inline");
+    assert_eq!(html.matches("<svg").count(), 9, "figures inline");
     assert!(!html.contains("src=\"http"), "no external resources");
     assert!(html.contains("simulated"));
     assert!(html.contains("Reading."));
@@ -307,17 +306,10 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
 }
 
 fn shipped_in_study_order() -> Vec<PathBuf> {
-    [
-        "low-speed",
-        "reversal",
-        "position-step",
-        "position-move",
-        "load-step",
-        "virtual-lab",
-    ]
-    .iter()
-    .map(|n| scenarios_dir().join(format!("{n}.toml")))
-    .collect()
+    stiction_workbench::study::FILES
+        .iter()
+        .map(|(n, _)| scenarios_dir().join(n))
+        .collect()
 }
 
 /// The main table of the built-in study (3 significant digits: the tolerance of this golden test
