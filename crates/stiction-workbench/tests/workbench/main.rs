@@ -4,6 +4,7 @@
 
 mod alloc;
 mod bounded;
+mod compensation;
 mod controller;
 mod design_loop;
 mod identify;
