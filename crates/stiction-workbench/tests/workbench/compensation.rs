@@ -140,15 +140,20 @@ kind = "standard"
     let n = r.trace.t.len();
     let g = |w: f64| 0.07 + 0.03 * (-(w / 0.001f64).powi(2)).exp();
     let expected = g(0.01) + 0.01 * 0.01;
-    for k in n - 100..n - 1 {
+    for (k, (e, f)) in est
+        .iter()
+        .zip(&r.trace.friction)
+        .enumerate()
+        .take(n - 1)
+        .skip(n - 100)
+    {
         // Relative 1e-7: the engine's tolerance on the plant's bristle state (atol 1e-11 on z of
         // about 7e-7) and the measured speed differing from the held speed by the loop's residual.
         assert!(
-            (est[k] - expected).abs() < 1e-7 * expected,
-            "k = {k}: {} vs {expected}",
-            est[k]
+            (e - expected).abs() < 1e-7 * expected,
+            "k = {k}: {e} vs {expected}"
         );
-        assert!((r.trace.friction[k] - expected).abs() < 1e-7 * expected);
+        assert!((f - expected).abs() < 1e-7 * expected);
     }
     // And it is not the trivial constant: at the start (at rest) the estimate is far from it.
     assert!(est[1].abs() < 0.5 * expected);
