@@ -1793,3 +1793,75 @@ fn bad_experiments_and_records_are_refused_with_the_key_file_and_column() {
         "{e}"
     );
 }
+
+/// What docs/MODEL.md (section 13) reads from the compensation scenarios of the built-in study,
+/// as relations that fail if the methods stop doing what is claimed.
+#[test]
+fn compensation_study_shows_what_the_model_document_says() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = tmp.path().join("o");
+    bin().arg("compare").arg("--out").arg(&o).assert().success();
+    let m = json(&o.join("metrics.json"));
+    let sc = |name: &str| -> Vec<(String, Value)> {
+        m["scenarios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["scenario"].as_str().unwrap().starts_with(name))
+            .unwrap()["structures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| {
+                (
+                    s["name"].as_str().unwrap().to_string(),
+                    s["metrics"].clone(),
+                )
+            })
+            .collect()
+    };
+    let get = |v: &[(String, Value)], s: &str, k: &str| -> Value {
+        v.iter().find(|(n, _)| n == s).unwrap().1[k].clone()
+    };
+    let f = |v: &[(String, Value)], s: &str, k: &str| get(v, s, k).as_f64().unwrap();
+
+    let low = sc("compensation at low speed");
+    let ripple = |s: &str| f(&low, s, "speed_ripple_rms");
+    let a = ripple("A");
+    // The reference sign changes nothing (within 5 %), the measured sign removes the stick-slip.
+    assert!((ripple("A + FF reference sign") / a - 1.0).abs() < 0.05);
+    assert!(
+        get(&low, "A + FF reference sign", "limit_cycle")
+            .as_bool()
+            .unwrap()
+    );
+    for s in ["A + FF measured", "A + FF 70 %", "A + LuGre observer"] {
+        assert!(ripple(s) < 1e-2 * a, "{s}: {}", ripple(s));
+        assert_eq!(f(&low, s, "stick_phases"), 0.0, "{s}");
+    }
+    // Over-compensation: a sustained oscillation without sticking.
+    assert!(get(&low, "A + FF 130 %", "oscillation").as_bool().unwrap());
+    assert_eq!(f(&low, "A + FF 130 %", "stick_phases"), 0.0);
+    // The Coulomb + viscous model leaves the Stribeck hump: worse than A.
+    assert!(ripple("A + Coulomb-viscous FF") > a);
+
+    let rest = sc("compensation at rest");
+    let q = 1e-6;
+    assert!(get(&rest, "A", "limit_cycle").as_bool().unwrap());
+    for s in ["A + integrator freeze", "A + dead band"] {
+        assert!(get(&rest, s, "limit_cycle").as_bool().unwrap(), "{s}");
+    }
+    assert!(!get(&rest, "A + knock", "limit_cycle").as_bool().unwrap());
+    assert!(f(&rest, "A + knock", "final_error").abs() <= q);
+
+    let mv = sc("compensation in a move");
+    let iae = |s: &str| f(&mv, s, "iae");
+    assert!(iae("A + speed FF") < iae("A") / 20.0);
+    // Acceleration and friction feedforward add little beyond the speed feedforward (within 5 %).
+    for s in [
+        "A + speed and acceleration FF",
+        "A + reference and friction FF",
+    ] {
+        assert!((iae(s) / iae("A + speed FF") - 1.0).abs() < 0.05, "{s}");
+    }
+}
