@@ -20,6 +20,9 @@ pub struct FrictionFeedforwardSpec {
     pub source: SpeedSource,
     /// The zero-speed band (per-unit speed).
     pub zero_speed_band: f64,
+    /// The file's `level` (the curve's torques relative to the model they came from; for
+    /// reports).
+    pub level: f64,
 }
 
 /// LuGre observer (per-unit).
@@ -131,8 +134,16 @@ impl Compensation {
             } else {
                 "Coulomb"
             };
+            let level = if f.level == 1.0 {
+                String::new()
+            } else {
+                format!(
+                    " at {} % of the model",
+                    crate::message::num(100.0 * f.level)
+                )
+            };
             out.push(format!(
-                "friction feedforward: {model}, sign from the {}",
+                "friction feedforward: {model}{level}, sign from the {}",
                 source_name(f.source)
             ));
         }

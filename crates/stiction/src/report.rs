@@ -410,6 +410,20 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         }
         s.push_str("<h3>Design</h3>");
         s.push_str(&html_table(&DESIGN_HEADER, &design_rows(sr)));
+        let methods: Vec<Vec<String>> = sc
+            .structures
+            .iter()
+            .filter(|st| !st.compensation.is_empty())
+            .map(|st| vec![st.name.clone(), st.compensation.describe().join("; ")])
+            .collect();
+        if !methods.is_empty() {
+            s.push_str(
+                "<h3>Compensation</h3>\n<p class=\"note\">Methods beyond the paper added to the \
+                 designed structure (docs/MODEL.md section 13); the design table is the structure \
+                 without them.</p>",
+            );
+            s.push_str(&html_table(&["structure", "methods"], &methods));
+        }
         s.push_str("<h3>Metrics</h3>");
         let h = crate::output::main_header(sr);
         let h: Vec<&str> = h.iter().map(String::as_str).collect();

@@ -417,6 +417,7 @@ fn friction_feedforward(
         curve,
         source,
         zero_speed_band,
+        level,
     })
 }
 

@@ -347,3 +347,77 @@ fn compensation_keys_are_checked_with_their_ranges() {
         "{e}"
     );
 }
+
+/// The defaults a control engineer relies on: the compensated model is the plant's, and each
+/// method is described in the report as it was configured.
+#[test]
+fn compensation_defaults_come_from_the_plant_and_the_drive() {
+    let sc = scenario(
+        r#"
+duration = 0.1
+[drive]
+sample_time = 0.002
+encoder_resolution = 1e-6
+[friction]
+model = "stribeck"
+static = 0.12
+coulomb = 0.06
+viscous = 0.02
+stribeck_speed = 0.002
+[reference]
+mode = "position"
+amplitude = 0.01
+[[structure]]
+name = "all"
+kind = "standard"
+[structure.friction_feedforward]
+level = 0.7
+source = "measured"
+[structure.reference_feedforward]
+[structure.hunting]
+measure = "knock"
+[structure.dither]
+amplitude = 0.01
+frequency = 50.0
+waveform = "square"
+"#,
+    );
+    let c = &sc.structures[0].compensation;
+    let f = c.friction_feedforward.unwrap();
+    // 70 % of the plant's curve; the Stribeck speed and exponent are not torques.
+    assert!((f.curve.coulomb - 0.042).abs() < 1e-15);
+    assert!((f.curve.breakaway - 0.084).abs() < 1e-15);
+    assert!((f.curve.viscous - 0.014).abs() < 1e-15);
+    assert_eq!(f.curve.stribeck_speed, 0.002);
+    // Measured source: the band is one encoder quantum per sample, TB q / T = 1e-6 / 0.002.
+    assert!((f.zero_speed_band - 5e-4).abs() < 1e-15);
+    let r = c.reference_feedforward.unwrap();
+    assert_eq!((r.speed_gain, r.acceleration_gain), (1.0, 1.0));
+    let stiction_workbench::compensation::HuntingSpec::Knock(k) = c.hunting.unwrap() else {
+        panic!("knock expected");
+    };
+    assert_eq!(k.band, 1e-6);
+    assert_eq!((k.coulomb, k.breakaway), (0.06, 0.12));
+    // Pmax = 2 mS (no torque limit); rest 10 ms = 5 samples at T = 2 ms.
+    assert!((k.max_amplitude - 0.24).abs() < 1e-15);
+    assert_eq!((k.max_pulse_samples, k.rest_samples), (10, 5));
+    // Zone: what 10 samples at Pmax move without lag, (P - mC) P tau^2 / (2 TM TB mC).
+    let tau = 0.02;
+    let reach = (0.24 - 0.06) * 0.24 * tau * tau / (2.0 * 0.1 * 1.0 * 0.06);
+    assert!(
+        (k.zone - reach).abs() < 1e-12 * reach,
+        "{} vs {reach}",
+        k.zone
+    );
+    assert_eq!(
+        c.describe(),
+        [
+            "friction feedforward: Stribeck at 70 % of the model, sign from the measured speed",
+            "reference feedforward: speed x1, acceleration x1",
+            "knock (impulsive) control at rest",
+            "dither: 50 Hz square",
+        ]
+    );
+    // It runs.
+    sc.run(0).unwrap();
+}
