@@ -260,6 +260,32 @@ impl Keys<'_> {
         self.ranged(k, v, u.position_in(1.0), &range, &unit_position(u))
     }
 
+    /// None of the `(key, given)` may be given: `key does not apply to {what} ({why})`.
+    fn none_of(&self, keys: &[(&str, bool)], what: &str, why: &str) -> Result<(), InputError> {
+        match keys.iter().find(|(_, given)| *given) {
+            Some((key, _)) => Err(bad(format!(
+                "{} does not apply to {what} ({why})",
+                self.key(key)
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// `static >= coulomb` (both per-unit), worded in the file's torque unit.
+    fn breakaway_not_below_coulomb(&self, ms: f64, mc: f64) -> Result<(), InputError> {
+        if ms >= mc {
+            return Ok(());
+        }
+        let tu = self.c.units.torque_in(1.0);
+        Err(bad(format!(
+            "{} must be >= the Coulomb torque {} {}, got {}",
+            self.key("static"),
+            num(mc / tu),
+            unit_torque(self.c.units),
+            num(ms / tu)
+        )))
+    }
+
     fn level(&self, v: Option<f64>) -> Result<f64, InputError> {
         Ok(self.ranged("level", v, 1.0, &LEVEL, "")?.unwrap_or(1.0))
     }
@@ -327,18 +353,15 @@ fn friction_feedforward(
     )?;
     let what = format!("friction_feedforward model \"{model}\"");
     if model != "stribeck" {
-        for (key, v) in [
-            ("static", r.static_.is_some()),
-            ("stribeck_speed", r.stribeck_speed.is_some()),
-            ("exponent", r.exponent.is_some()),
-        ] {
-            if v {
-                return Err(bad(format!(
-                    "{} does not apply to {what} (only \"stribeck\" has a breakaway hump)",
-                    k.key(key)
-                )));
-            }
-        }
+        k.none_of(
+            &[
+                ("static", r.static_.is_some()),
+                ("stribeck_speed", r.stribeck_speed.is_some()),
+                ("exponent", r.exponent.is_some()),
+            ],
+            &what,
+            "only \"stribeck\" has a breakaway hump",
+        )?;
     }
     if model == "coulomb" {
         not_for(&k.key("viscous"), &r.viscous, &what)?;
@@ -390,15 +413,7 @@ fn friction_feedforward(
         curve.exponent = d
             .or(plant.and_then(|(b, s)| s.then_some(b.exponent)))
             .unwrap_or(2.0);
-        if curve.breakaway < curve.coulomb {
-            return Err(bad(format!(
-                "{} must be >= the Coulomb torque {} {}, got {}",
-                k.key("static"),
-                num(curve.coulomb / c.units.torque_in(1.0)),
-                unit_torque(c.units),
-                num(curve.breakaway / c.units.torque_in(1.0))
-            )));
-        }
+        k.breakaway_not_below_coulomb(curve.breakaway, curve.coulomb)?;
     }
     curve.coulomb *= level;
     curve.breakaway *= level;
@@ -456,15 +471,7 @@ fn lugre(c: &Context<'_>, r: &RawLugreObserver) -> Result<LugreSpec, InputError>
         .torque("static", r.static_)?
         .or(base.map(|b| b.breakaway))
         .unwrap_or(mc);
-    if ms < mc {
-        return Err(bad(format!(
-            "{} must be >= the Coulomb torque {} {}, got {}",
-            k.key("static"),
-            num(mc / c.units.torque_in(1.0)),
-            unit_torque(c.units),
-            num(ms / c.units.torque_in(1.0))
-        )));
-    }
+    k.breakaway_not_below_coulomb(ms, mc)?;
     let ws = k
         .speed("stribeck_speed", r.stribeck_speed, &STRIBECK_SPEED)?
         .or(plant.and_then(|(b, s)| s.then_some(b.stribeck_speed)));
@@ -574,22 +581,19 @@ fn hunting(c: &Context<'_>, r: &RawHunting) -> Result<HuntingSpec, InputError> {
     };
     let what = format!("hunting measure \"{measure}\"");
     if measure != "knock" {
-        for (key, v) in [
-            ("zone", r.zone.is_some()),
-            ("static", r.static_.is_some()),
-            ("coulomb", r.coulomb.is_some()),
-            ("max_amplitude", r.max_amplitude.is_some()),
-            ("max_pulse_samples", r.max_pulse_samples.is_some()),
-            ("rest_time", r.rest_time.is_some()),
-            ("rest_speed", r.rest_speed.is_some()),
-        ] {
-            if v {
-                return Err(bad(format!(
-                    "{} does not apply to {what} (a knock setting)",
-                    k.key(key)
-                )));
-            }
-        }
+        k.none_of(
+            &[
+                ("zone", r.zone.is_some()),
+                ("static", r.static_.is_some()),
+                ("coulomb", r.coulomb.is_some()),
+                ("max_amplitude", r.max_amplitude.is_some()),
+                ("max_pulse_samples", r.max_pulse_samples.is_some()),
+                ("rest_time", r.rest_time.is_some()),
+                ("rest_speed", r.rest_speed.is_some()),
+            ],
+            &what,
+            "a knock setting",
+        )?;
         return Ok(HuntingSpec::Freeze {
             band,
             dead_band: measure == "dead-band",
@@ -613,14 +617,7 @@ fn hunting(c: &Context<'_>, r: &RawHunting) -> Result<HuntingSpec, InputError> {
         .unwrap_or(mc);
     let tu = c.units.torque_in(1.0);
     let tunit = unit_torque(c.units);
-    if ms < mc {
-        return Err(bad(format!(
-            "{} must be >= the Coulomb torque {} {tunit}, got {}",
-            k.key("static"),
-            num(mc / tu),
-            num(ms / tu)
-        )));
-    }
+    k.breakaway_not_below_coulomb(ms, mc)?;
     let limit = c.torque_limit.unwrap_or(f64::INFINITY);
     let max_amplitude = match k.torque("max_amplitude", r.max_amplitude)? {
         Some(v) => v,

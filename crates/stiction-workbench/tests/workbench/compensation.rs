@@ -312,40 +312,27 @@ fn compensation_keys_are_checked_with_their_ranges() {
         let e = err(extra);
         assert!(e.contains(want), "{extra}: {e}");
     }
-    // Speed mode: no hunting measure, no speed feedforward.
+    // Speed mode: no hunting measure, no speed feedforward. The P form has no integral to freeze.
     let speed = "name = \"x\"\nduration = 0.1\n[reference]\nmode = \"speed\"\namplitude = 0.01\n\
                  [[structure]]\nname = \"s\"\nkind = \"standard\"\n";
-    let e = parse(
-        "x",
-        &format!("{speed}[structure.hunting]\nmeasure = \"knock\"\nband = 1e-6\n"),
-        None,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("does not apply to speed mode"), "{e}");
-    let e = parse(
-        "x",
-        &format!("{speed}[structure.reference_feedforward]\nspeed = 1.0\n"),
-        None,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("does not apply to speed mode"), "{e}");
-    // The P form has no integral to freeze.
-    let e = parse(
-        "x",
-        &format!(
-            "name = \"x\"\n{base}speed_controller = \"p\"\nkw = 10.0\nka = 20.0\n\
-             [structure.hunting]\nmeasure = \"freeze\"\nband = 1e-6\n"
+    let p_form = format!("name = \"x\"\n{base}speed_controller = \"p\"\nkw = 10.0\nka = 20.0\n");
+    for (src, want) in [
+        (
+            format!("{speed}[structure.hunting]\nmeasure = \"knock\"\nband = 1e-6\n"),
+            "does not apply to speed mode",
         ),
-        None,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        e.contains("needs a speed controller with an integral"),
-        "{e}"
-    );
+        (
+            format!("{speed}[structure.reference_feedforward]\nspeed = 1.0\n"),
+            "does not apply to speed mode",
+        ),
+        (
+            format!("{p_form}[structure.hunting]\nmeasure = \"freeze\"\nband = 1e-6\n"),
+            "needs a speed controller with an integral",
+        ),
+    ] {
+        let e = parse("x", &src, None).unwrap_err().to_string();
+        assert!(e.contains(want), "{e}");
+    }
 }
 
 /// The defaults a control engineer relies on: the compensated model is the plant's, and each
