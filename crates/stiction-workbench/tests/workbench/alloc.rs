@@ -86,3 +86,29 @@ fn a_run_allocates_the_same_whatever_its_length() {
         assert!(short < 64, "{structure:?}: {short} allocations for one run");
     }
 }
+
+/// The same with every compensation method on A (the controller's step and its breakdown
+/// channels): a scenario run designs, builds and simulates; only the simulation depends on the
+/// run length.
+#[test]
+fn a_compensated_run_allocates_the_same_whatever_its_length() {
+    let allocations = |duration: f64| {
+        let src = format!(
+            "name = \"all\"\nduration = {duration}\n[drive]\nencoder_resolution = 1e-6\n\
+             [friction]\nmodel = \"stribeck\"\n\
+             [reference]\nmode = \"position\"\nshape = \"sine\"\namplitude = 0.01\nfrequency = 2.0\n\
+             [[structure]]\nname = \"all\"\nkind = \"standard\"\n\
+             [structure.friction_feedforward]\nsource = \"measured\"\n\
+             [structure.lugre_observer]\n[structure.reference_feedforward]\n\
+             [structure.hunting]\nmeasure = \"knock\"\n\
+             [structure.dither]\namplitude = 0.01\nfrequency = 50.0\n"
+        );
+        let sc = stiction_workbench::parse("all", &src, None).unwrap();
+        let before = ALLOCATIONS.with(Cell::get);
+        let run = sc.run(0).unwrap();
+        let after = ALLOCATIONS.with(Cell::get);
+        assert!(run.trace.len() > 100);
+        after - before
+    };
+    assert_eq!(allocations(0.3), allocations(1.5));
+}
