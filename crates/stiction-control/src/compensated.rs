@@ -250,7 +250,14 @@ impl<F: Real> CompensatedCascade<F> {
                 torque = torque + r.torque + dither;
                 compensation = torque;
                 let mut x = Extras {
-                    speed_offset: r.speed,
+                    // Without a reference feedforward nothing is added, not `0 * wr`: that is -0
+                    // for a falling reference, and `add_signed_zero(+0, -0)` gives a speed
+                    // reference of -0 where the cascade alone has +0.
+                    speed_offset: if self.reference_feedforward.is_some() {
+                        r.speed
+                    } else {
+                        F::ZERO
+                    },
                     torque,
                     ..Extras::NONE
                 };

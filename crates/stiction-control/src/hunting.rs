@@ -260,7 +260,9 @@ impl<F: Real> Knock<F> {
     /// lag: `m(t) = P (1 - exp(-t/Tei))` during the pulse, then decaying with `Tei`. The drive
     /// breaks away when `m` reaches `mS` (at `t0 = -Tei ln(1 - mS/P)`), slides against `mC` and
     /// stops when its speed returns to 0; every phase is integrated in closed form, the stop
-    /// time by Newton's method on a concave function from the right (monotone, 4 iterations).
+    /// time by Newton's method on a concave function from the right (monotone, iterated to
+    /// convergence: at most 5 iterations with the default friction, up to about 30 when the stop
+    /// follows the pulse within a small fraction of `Tei`).
     /// `0` when the lagged pulse never exceeds `mS`. With `Tei = 0`:
     /// `d = (P - mC) P tau^2 / (2 TM TB mC)`.
     pub fn distance(&self, amplitude: F, duration: F) -> F {
@@ -285,16 +287,27 @@ impl<F: Real> Knock<F> {
         // Speed times TM (torque s) and position times TM TB over the pulse.
         let w1 = (p - mc) * u + p * lag * (e_tau - e0);
         let x1 = (p - mc) * u * u / two + p * lag * (lag * (e0 - e_tau) - u * e0);
-        // h(s) = TM w1 + r Tei (1 - exp(-s/Tei)) - mC s = 0, the stop after the pulse.
+        // h(s) = TM w1 + r Tei (1 - exp(-s/Tei)) - mC s = 0, the stop after the pulse. Iterated
+        // until the step is at rounding level, not a fixed count: when the stop comes soon after
+        // the pulse (r near mC: mS = mC and a weak pulse) h is nearly quadratic there and each
+        // step from the start near Tei only about halves sigma (4 iterations left such distances
+        // wrong, even negative). Measured at most 29 iterations, for a pulse one rounding above
+        // the breaking amplitude in f64; 64 bounds the time.
+        let tol = F::from_f64(4.0) * F::EPSILON;
         let mut sigma = (w1 + r * lag) / mc;
-        for _ in 0..4 {
+        for _ in 0..64 {
             let e = (-(sigma / lag)).exp();
             let h = w1 + r * lag * (F::ONE - e) - mc * sigma;
             let dh = r * e - mc;
             if !(dh < zero) {
                 break;
             }
-            sigma = sigma - h / dh;
+            // Positive right of the root; at rounding level (or NaN) the iteration has converged.
+            let step = h / dh;
+            if !(step > tol * sigma) {
+                break;
+            }
+            sigma = sigma - step;
         }
         let e = (-(sigma / lag)).exp();
         let x2 = w1 * sigma + r * lag * (sigma - lag * (F::ONE - e)) - mc * sigma * sigma / two;
@@ -305,9 +318,11 @@ impl<F: Real> Knock<F> {
     /// [`Knock::distance`]: the fewest samples `n` whose pulse at `Pmax` reaches it (`n = 1, 2, ...`
     /// from the lag-free estimate `tau_min = sqrt(2 TM TB mC d / (Pmax (Pmax - mC)))`, which
     /// moves at least as far), then `P` in `(mS / (1 - exp(-n T/Tei)), Pmax]` by the Illinois
-    /// method (at most 30 iterations, to 1e-6 of the distance). When even `max_pulse_samples` at
-    /// `Pmax` falls short, that pulse (the next one finishes the move). `None` only for a
-    /// non-finite result.
+    /// method (at most 30 iterations, to 1e-6 of the distance). When no amplitude moves it that
+    /// closely (with `mS > mC` the distance jumps at the breaking amplitude from 0 to what the
+    /// weakest breaking pulse moves, so shorter distances are out of reach), the weakest pulse
+    /// found that moves at least as far. When even `max_pulse_samples` at `Pmax` falls short,
+    /// that pulse (the next one finishes the move). `None` only for a non-finite result.
     pub fn pulse(&self, distance: F) -> Option<(u32, F)> {
         let mc = self.coulomb;
         let two = F::from_f64(2.0);
@@ -334,12 +349,14 @@ impl<F: Real> Knock<F> {
         }
         let tol = F::from_f64(1e-6) * distance;
         let mut p = hi;
+        let mut converged = false;
         // Illinois: regula falsi that halves the retained end's value when it is kept twice.
         let mut side = 0i8;
         for _ in 0..30 {
             p = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
             let fp = f(p);
             if !(fp.abs() > tol) {
+                converged = true;
                 break;
             }
             if fp > F::ZERO {
@@ -357,6 +374,12 @@ impl<F: Real> Knock<F> {
                 }
                 side = -1;
             }
+        }
+        // Out of reach (below the jump) the iterates creep down to the breaking amplitude and
+        // the last may equal it: a pulse that does not break away, repeated at every rest. The
+        // upper end of the bracket always moves at least `distance`.
+        if !converged {
+            p = hi;
         }
         p.is_finite().then_some((n, p))
     }

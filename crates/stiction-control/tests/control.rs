@@ -1,9 +1,11 @@
 //! Integration tests of stiction-control: estimator exactness, closed loops with a hand-written ZOH
-//! plant, anti-windup, non-finite robustness (proptest), and the linear-analysis interface.
+//! plant, anti-windup, non-finite robustness (proptest), the linear-analysis interface, and the
+//! friction compensation methods (`compensation/`).
 
 #![allow(clippy::needless_range_loop)] // index loops read like the matrix algebra
 
 mod common;
+mod compensation;
 
 use common::*;
 use proptest::prelude::*;

@@ -517,3 +517,197 @@ pub fn structures<F: Real>(
         ),
     ]
 }
+
+// ---------------------------------------------------------------------------------------------
+// Friction compensation fixtures (the default friction of docs/MODEL.md).
+
+/// Default friction: `mC = 0.07`, `mS = 0.1`, `kv = 0.01`, `wS = 0.001`.
+pub const COULOMB: f64 = 0.07;
+pub const BREAKAWAY: f64 = 0.1;
+pub const VISCOUS: f64 = 0.01;
+pub const STRIBECK_SPEED: f64 = 1e-3;
+
+/// The default Stribeck curve with exponent `d`.
+pub fn default_curve<F: Real>(exponent: f64) -> FrictionCurve<F> {
+    FrictionCurve::try_new(FrictionCurveParams {
+        coulomb: c(COULOMB),
+        breakaway: c(BREAKAWAY),
+        viscous: c(VISCOUS),
+        stribeck_speed: c(STRIBECK_SPEED),
+        exponent: c(exponent),
+    })
+    .unwrap()
+}
+
+/// LuGre observer on the default curve with the plant defaults: `sigma0 = 1e5`,
+/// `sigma1 = 2 sqrt(sigma0 TM) = 200` (critical pre-sliding damping), `sigma2 = kv`.
+pub fn lugre<F: Real>(d: Drive) -> LugreObserver<F> {
+    let sigma0 = 1e5;
+    LugreObserver::try_new(LugreObserverParams {
+        curve: default_curve(2.0),
+        sigma0: c(sigma0),
+        sigma1: c(2.0 * (sigma0 * d.tm).sqrt()),
+        sample_time: c(d.t),
+    })
+    .unwrap()
+}
+
+/// Knock for the default drive and friction: band 1e-5, zone 1.5e-4 (inside the 1.86e-4 that the
+/// longest, strongest pulse moves without lag), `Pmax = 2 mS`, at most 10 samples, at rest after
+/// 10 samples with `|wm| <= rest_speed`.
+pub fn knock<F: Real>(d: Drive, rest_speed: f64) -> Knock<F> {
+    Knock::try_new(KnockParams {
+        band: c(1e-5),
+        zone: c(1.5e-4),
+        coulomb: c(COULOMB),
+        breakaway: c(BREAKAWAY),
+        tm_tb: c(d.tm * d.tb),
+        sample_time: c(d.t),
+        current_lag: c(d.tei),
+        max_amplitude: c(2.0 * BREAKAWAY),
+        max_pulse_samples: 10,
+        rest_samples: 10,
+        rest_speed: c(rest_speed),
+    })
+    .unwrap()
+}
+
+/// Every compensation method on structure A in position mode, one at a time and all together
+/// (the knock as the hunting measure: the freeze and the knock exclude each other; its band
+/// 2e-6, two counts of the benchmark's 2^-20 encoder, so that it pulses there).
+/// `rest_speed` of the knock: 0 for an exact encoder, above the noise otherwise.
+pub fn compensations<F: Real>(
+    d: Drive,
+    limit: Option<f64>,
+    rest_speed: f64,
+) -> Vec<(&'static str, CompensatedCascade<F>)> {
+    let a = cascade::<F>(d, true, 0.0, d.t + d.tei, None, None, limit);
+    let friction = FrictionFeedforward::try_new(FrictionFeedforwardParams {
+        curve: default_curve(2.0),
+        zero_speed_band: c(2e-4),
+    })
+    .unwrap();
+    let reference = ReferenceFeedforward::try_new(ReferenceFeedforwardParams {
+        position_reference: true,
+        tb_over_t: c(d.tb / d.t),
+        tm_over_t: c(d.tm / d.t),
+        speed_gain: F::ONE,
+        acceleration_gain: F::ONE,
+    })
+    .unwrap();
+    let freeze = IntegratorFreeze::try_new(IntegratorFreezeParams {
+        band: c(1e-5),
+        dead_band: false,
+    })
+    .unwrap();
+    // 50 Hz at T = 1 ms, a fifth of the breakaway torque.
+    let dither = Dither::try_new(DitherParams {
+        amplitude: c(0.02),
+        cycles_per_sample: c(0.05),
+        waveform: DitherWaveform::Sine,
+    })
+    .unwrap();
+    let knock = Knock::try_new(KnockParams {
+        band: c(2e-6),
+        ..knock(d, rest_speed).params()
+    })
+    .unwrap();
+    let base = CompensatedCascadeParams::new(a);
+    let build = |p: CompensatedCascadeParams<F>| CompensatedCascade::try_new(p).unwrap();
+    vec![
+        (
+            "A+friction-stribeck",
+            build(CompensatedCascadeParams {
+                friction_feedforward: Some(friction),
+                ..base
+            }),
+        ),
+        (
+            "A+lugre",
+            build(CompensatedCascadeParams {
+                lugre: Some(lugre(d)),
+                lugre_source: SpeedSource::Measured,
+                ..base
+            }),
+        ),
+        (
+            "A+reference",
+            build(CompensatedCascadeParams {
+                reference_feedforward: Some(reference),
+                ..base
+            }),
+        ),
+        (
+            "A+freeze",
+            build(CompensatedCascadeParams {
+                hunting: Some(HuntingMeasure::Freeze(freeze)),
+                ..base
+            }),
+        ),
+        (
+            "A+knock",
+            build(CompensatedCascadeParams {
+                hunting: Some(HuntingMeasure::Knock(knock)),
+                ..base
+            }),
+        ),
+        (
+            "A+dither",
+            build(CompensatedCascadeParams {
+                dither: Some(dither),
+                ..base
+            }),
+        ),
+        (
+            "A+all",
+            build(CompensatedCascadeParams {
+                friction_feedforward: Some(friction),
+                friction_source: SpeedSource::Reference,
+                lugre: Some(lugre(d)),
+                lugre_source: SpeedSource::Measured,
+                reference_feedforward: Some(reference),
+                hunting: Some(HuntingMeasure::Knock(knock)),
+                dither: Some(dither),
+                ..base
+            }),
+        ),
+    ]
+}
+
+/// Rigid drive with Karnopp friction (stuck while `|net| <= mS`, sliding against
+/// `mC sign(w) + kv w`), the torque held over the sample, 100 explicit substeps per sample with
+/// the stop located within its substep. A source of realistic inputs (the drive sticks, rests,
+/// hunts), not an accurate simulation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StickSlipPlant {
+    pub a: f64,
+    pub w: f64,
+}
+
+impl StickSlipPlant {
+    pub fn step(&mut self, d: Drive, m1: f64, m2: f64) {
+        let n = 100;
+        let h = d.t / n as f64;
+        let net = m1 - m2;
+        for _ in 0..n {
+            if self.w == 0.0 && net.abs() <= BREAKAWAY {
+                continue;
+            }
+            let dir = if self.w != 0.0 {
+                self.w.signum()
+            } else {
+                net.signum()
+            };
+            let acc = (net - dir * COULOMB - VISCOUS * self.w) / d.tm;
+            let next = self.w + h * acc;
+            if self.w != 0.0 && next * dir <= 0.0 {
+                let stop = -self.w / acc;
+                self.a += self.w * stop / (2.0 * d.tb);
+                self.w = 0.0;
+            } else {
+                self.a += h * (self.w + next) / (2.0 * d.tb);
+                self.w = next;
+            }
+        }
+    }
+}
