@@ -334,6 +334,18 @@ impl ClosedLoop {
     }
 }
 
+impl ClosedLoop {
+    /// The rms torque-reference noise `sigma_m1R` (per-unit torque) for white position noise of rms
+    /// `position_noise_rms` per sample at [`INPUT_NOISE`] (it enters as `am[k] = a(kT) + n[k]`):
+    /// the H2 gain to [`OUTPUT_TORQUE_REF`] times the noise rms. Exactly 0 without noise.
+    pub fn torque_noise_rms(&self, position_noise_rms: f64) -> Result<f64, DesignError> {
+        if position_noise_rms == 0.0 {
+            return Ok(0.0);
+        }
+        Ok(self.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)? * position_noise_rms)
+    }
+}
+
 /// Stability and damping of the exact discrete loop.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoopCheck {

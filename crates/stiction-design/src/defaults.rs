@@ -10,6 +10,13 @@
 //!   `Ka/TI` in position mode), ties to the smaller filter;
 //! - the observer's `Teo`: the smallest admissible one within [`OBSERVER_NOISE_RATIO`] of the ideal
 //!   estimator's noise gain (its poles do not move the loop's).
+//!
+//! Torque-noise budget (B with (9) or (10), no explicit gains): a candidate is admissible only if
+//! its rms torque-reference noise `sigma_m1R = H2(noise -> m1R) sigma_pos`, with
+//! `sigma_pos = sqrt(q^2/12 + sigma_n^2)` ([`crate::request::position_noise_rms`]), is at most
+//! the budget (the request's, or by default structure A's own `sigma_m1R` on the same drive and
+//! measurement: [`torque_noise_budget`]). Without position noise it never binds. Candidates
+//! that pass the damping rule but not the budget end in [`DesignError::NoiseBudget`].
 
 use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
 use crate::error::DesignError;
@@ -80,32 +87,147 @@ fn search_form(req: &DesignRequest) -> ControllerForm {
     }
 }
 
-/// Evaluates one candidate: `Some((tuning, check))` if Table I accepts it (`Km >= 0`) and the
-/// loop is admissible at `damping`.
-fn admissible(
+/// The torque-noise limit of a search: the rms position noise and the budget (per-unit torque).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Limit {
+    position_noise_rms: f64,
+    budget: f64,
+}
+
+/// Judges the candidates of one search: the damping rule, then the noise limit (if any); keeps
+/// the least noise of the candidates that passed the damping rule, for the error.
+struct Judge<'a> {
+    req: &'a DesignRequest,
+    optimum: &'a DampingOptimum,
+    damping: f64,
+    limit: Option<Limit>,
+    least_noise: f64,
+    over_budget: bool,
+}
+
+impl<'a> Judge<'a> {
+    fn new(
+        req: &'a DesignRequest,
+        optimum: &'a DampingOptimum,
+        damping: f64,
+        limit: Option<Limit>,
+    ) -> Self {
+        Self {
+            req,
+            optimum,
+            damping,
+            limit,
+            least_noise: f64::INFINITY,
+            over_budget: false,
+        }
+    }
+
+    /// `Some(tuning)` if Table I accepts the candidate (`Km >= 0`), its loop is admissible at
+    /// `damping`, and its torque noise is within the limit.
+    fn admissible(
+        &mut self,
+        filters: &Filters,
+        free: FreeParameter,
+    ) -> Result<Option<Tuning>, DesignError> {
+        let req = self.req;
+        let ts = sum_of_small_time_constants(&req.drive, req.structure, filters);
+        let tuning = match table_one(req.mode, self.optimum, req.drive.tm, req.drive.tb, ts, free) {
+            Ok(t) => t,
+            Err(DesignError::NegativeKm { .. }) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let lp = candidate_loop(req, req.structure, &tuning, filters)?;
+        if !LoopCheck::of(&lp, self.damping)?.accepted {
+            return Ok(None);
+        }
+        if let Some(limit) = self.limit {
+            let noise = lp.torque_noise_rms(limit.position_noise_rms)?;
+            self.least_noise = self.least_noise.min(noise);
+            if noise > limit.budget {
+                self.over_budget = true;
+                return Ok(None);
+            }
+        }
+        Ok(Some(tuning))
+    }
+
+    /// The error of a search that found nothing: over the budget if that is what refused the
+    /// candidates that passed the damping rule, else no admissible default of `field`.
+    fn nothing_found(&self, field: &'static str) -> DesignError {
+        match self.limit {
+            Some(limit) if self.over_budget => DesignError::NoiseBudget {
+                structure: self.req.structure.name(),
+                budget: limit.budget,
+                least_noise: self.least_noise,
+            },
+            _ => DesignError::NoAdmissibleDefault {
+                field,
+                structure: self.req.structure.name(),
+            },
+        }
+    }
+}
+
+/// The exact loop of a candidate (the search's controller form).
+fn candidate_loop(
+    req: &DesignRequest,
+    structure: Structure,
+    tuning: &Tuning,
+    filters: &Filters,
+) -> Result<ClosedLoop, DesignError> {
+    let c = coefficients(&req.drive, structure, tuning, filters, &search_form(req))?;
+    let cascade = c.cascade::<f64>()?;
+    ClosedLoop::new(&req.drive, req.mode, &cascade)
+}
+
+/// The torque-noise budget that limits the defaults of `req` (per-unit rms torque): the request's
+/// `torque_noise_budget`, or by default the rms torque-reference noise of structure A on the same
+/// drive, measurement, damping ratios and controller form (Table I with `TS = T + Tei`).
+/// `None` where no budget applies: structures other than B with (9) or (10), explicit gains.
+/// Without position noise the default is 0 and binds nothing (every loop's noise is then 0).
+pub fn torque_noise_budget(
     req: &DesignRequest,
     optimum: &DampingOptimum,
-    filters: &Filters,
-    free: FreeParameter,
-    damping: f64,
-) -> Result<Option<Tuning>, DesignError> {
-    let ts = sum_of_small_time_constants(&req.drive, req.structure, filters);
-    let tuning = match table_one(req.mode, optimum, req.drive.tm, req.drive.tb, ts, free) {
-        Ok(t) => t,
-        Err(DesignError::NegativeKm { .. }) => return Ok(None),
-        Err(e) => return Err(e),
-    };
-    let c = coefficients(
-        &req.drive,
-        req.structure,
-        &tuning,
-        filters,
-        &search_form(req),
+) -> Result<Option<f64>, DesignError> {
+    if !req.structure.has_noise_budget() || req.gains.is_some() {
+        return Ok(None);
+    }
+    if let Some(b) = req.torque_noise_budget {
+        return Ok(Some(b));
+    }
+    let sigma = req.position_noise_rms();
+    if sigma == 0.0 {
+        return Ok(Some(0.0));
+    }
+    let standard = Structure::Standard;
+    let filters = Filters::default();
+    let ts = sum_of_small_time_constants(&req.drive, standard, &filters);
+    let tuning = table_one(
+        req.mode,
+        optimum,
+        req.drive.tm,
+        req.drive.tb,
+        ts,
+        FreeParameter::None,
     )?;
-    let cascade = c.cascade::<f64>()?;
-    let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
-    let check = LoopCheck::of(&lp, damping)?;
-    Ok(check.accepted.then_some(tuning))
+    candidate_loop(req, standard, &tuning, &filters)?
+        .torque_noise_rms(sigma)
+        .map(Some)
+}
+
+/// The limit of the search for `req`: only where a budget applies and the measurement is noisy.
+fn search_limit(
+    req: &DesignRequest,
+    optimum: &DampingOptimum,
+) -> Result<Option<Limit>, DesignError> {
+    let position_noise_rms = req.position_noise_rms();
+    if position_noise_rms == 0.0 {
+        return Ok(None);
+    }
+    Ok(torque_noise_budget(req, optimum)?.map(|budget| Limit {
+        position_noise_rms,
+        budget,
+    }))
 }
 
 /// H2 noise gain (position noise to `m1R`) of a candidate's exact loop.
@@ -115,33 +237,29 @@ fn noise_gain(
     tuning: &Tuning,
     filters: &Filters,
 ) -> Result<f64, DesignError> {
-    let c = coefficients(&req.drive, structure, tuning, filters, &search_form(req))?;
-    let cascade = c.cascade::<f64>()?;
-    let lp = ClosedLoop::new(&req.drive, req.mode, &cascade)?;
-    lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)
+    candidate_loop(req, structure, tuning, filters)?.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)
 }
 
 /// The observer's rule: for `n = 1, 2, ...`, `Km` as given (or the largest admissible at
 /// `Teo = n T`), accept the first `n` whose noise gain is within [`OBSERVER_NOISE_RATIO`] of the
 /// ideal estimator's at the same `Km`.
 fn observer_default(
-    req: &DesignRequest,
-    optimum: &DampingOptimum,
+    judge: &mut Judge<'_>,
     fixed: Option<FreeParameter>,
-    damping: f64,
     km_grid: &[f64],
 ) -> Result<(Filters, FreeParameter), DesignError> {
+    let req = judge.req;
     let t = req.drive.sample_time;
     let ideal = Structure::AccelerationFeedback(EstimatorKind::Ideal);
     for n in 1..=MAX_FILTER_MULTIPLE_B {
         let f = with_filter(req.structure, Some(n as f64 * t));
         let candidate = match fixed {
-            Some(free) => admissible(req, optimum, &f, free, damping)?.map(|tu| (tu, free)),
+            Some(free) => judge.admissible(&f, free)?.map(|tu| (tu, free)),
             None => {
                 let mut best = None;
                 for &km in km_grid {
                     let free = FreeParameter::Km(km);
-                    if let Some(tu) = admissible(req, optimum, &f, free, damping)? {
+                    if let Some(tu) = judge.admissible(&f, free)? {
                         best = Some((tu, free));
                     }
                 }
@@ -195,10 +313,13 @@ pub fn resolve(
         given_free
     };
     let filter = given_filter(req);
-    let no_default = |field: &'static str| DesignError::NoAdmissibleDefault {
-        field,
-        structure: s.name(),
+    // The budget limits the searched defaults of (9) and (10); explicit gains have none.
+    let limit = if explicit {
+        None
+    } else {
+        search_limit(req, optimum)?
     };
+    let mut judge = Judge::new(req, optimum, damping, limit);
     let filter_field = match s {
         Structure::DisturbanceObserver => "tf",
         Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => "tf1",
@@ -217,7 +338,7 @@ pub fn resolve(
         && !explicit
     {
         let grid: Vec<f64> = km_grid().collect();
-        return observer_default(req, optimum, fixed_free, damping, &grid);
+        return observer_default(&mut judge, fixed_free, &grid);
     }
     match (has_filter(s), filter, fixed_free) {
         // Nothing to choose.
@@ -227,7 +348,7 @@ pub fn resolve(
         (true, None, Some(free)) => {
             for n in 1..=n_max {
                 let f = with_filter(s, Some(n as f64 * t));
-                if admissible(req, optimum, &f, free, damping)?.is_some() {
+                if judge.admissible(&f, free)?.is_some() {
                     return Ok((f, free));
                 }
             }
@@ -235,19 +356,19 @@ pub fn resolve(
                 // The user's gains are analysed (and flagged) anyway; fall back to the slowest.
                 return Ok((with_filter(s, Some(n_max as f64 * t)), free));
             }
-            Err(no_default(filter_field))
+            Err(judge.nothing_found(filter_field))
         }
         // Km alone: largest admissible.
         (hf, v, None) if !hf || v.is_some() => {
             let f = with_filter(s, v);
             let mut best = None;
             for km in km_grid() {
-                if admissible(req, optimum, &f, FreeParameter::Km(km), damping)?.is_some() {
+                if judge.admissible(&f, FreeParameter::Km(km))?.is_some() {
                     best = Some(km);
                 }
             }
             best.map(|km| (f, FreeParameter::Km(km)))
-                .ok_or_else(|| no_default("km"))
+                .ok_or_else(|| judge.nothing_found("km"))
         }
         // Both: largest low-frequency stiffness.
         (_, _, None) => {
@@ -255,8 +376,7 @@ pub fn resolve(
             for n in 1..=n_max {
                 let f = with_filter(s, Some(n as f64 * t));
                 for km in km_grid() {
-                    if let Some(tu) = admissible(req, optimum, &f, FreeParameter::Km(km), damping)?
-                    {
+                    if let Some(tu) = judge.admissible(&f, FreeParameter::Km(km))? {
                         let k = low_frequency_stiffness(&tu);
                         if best.as_ref().is_none_or(|b| k > b.0 * (1.0 + 1e-12)) {
                             best = Some((k, f, km));
@@ -265,7 +385,7 @@ pub fn resolve(
                 }
             }
             best.map(|(_, f, km)| (f, FreeParameter::Km(km)))
-                .ok_or_else(|| no_default("km"))
+                .ok_or_else(|| judge.nothing_found("km"))
         }
     }
 }

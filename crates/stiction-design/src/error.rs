@@ -86,6 +86,23 @@ pub enum DesignError {
         /// Structure name.
         structure: String,
     },
+    /// Candidates of the default search pass the damping rule, but none meets the torque-noise
+    /// budget.
+    #[error(
+        "no admissible default of {structure} meets `torque_noise_budget` = {} (per-unit rms \
+         torque): the least noisy candidate gives {:.3e}; raise the budget, or give the filter \
+         constant and `km`",
+        Shown(*.budget, None), .least_noise
+    )]
+    NoiseBudget {
+        /// Structure name.
+        structure: String,
+        /// The budget (per-unit rms torque).
+        budget: f64,
+        /// The smallest rms torque-reference noise among the candidates that pass the damping
+        /// rule (per-unit torque).
+        least_noise: f64,
+    },
     /// The control crate refused the coefficients (should not happen for validated designs).
     #[error("stiction-control rejected the coefficients: {0}")]
     Control(#[from] stiction_control::Error),

@@ -83,6 +83,34 @@ impl Structure {
             Structure::DisturbanceObserver => "C",
         }
     }
+
+    /// [`Structure::name`] as a static string.
+    const fn static_name(&self) -> &'static str {
+        match self {
+            Structure::Standard => "A",
+            Structure::AccelerationFeedback(EstimatorKind::Ideal) => "B/ideal",
+            Structure::AccelerationFeedback(EstimatorKind::Difference) => "B/difference",
+            Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => {
+                "B/filtered-difference"
+            }
+            Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => {
+                "B/double-derivative"
+            }
+            Structure::AccelerationFeedback(EstimatorKind::Observer) => "B/observer",
+            Structure::DisturbanceObserver => "C",
+        }
+    }
+
+    /// `true` for the structures whose defaults the torque-noise budget limits: B with the
+    /// filtered estimators (9) and (10).
+    pub const fn has_noise_budget(&self) -> bool {
+        matches!(
+            self,
+            Structure::AccelerationFeedback(
+                EstimatorKind::FilteredDifference | EstimatorKind::DoubleDerivative
+            )
+        )
+    }
 }
 
 /// Controller gains given by the user (a drive's own controller): bypass Table I. The exact loop
@@ -161,6 +189,27 @@ pub struct DesignRequest {
     /// Smallest admissible damping of the exact discrete loop (see [`LoopCheck`]); default
     /// [`DEFAULT_MIN_DAMPING`].
     pub min_damping: Option<f64>,
+    /// Quantum `q` of the position measurement (per-unit position, `>= 0`; `None` or 0: an ideal
+    /// encoder). With [`DesignRequest::position_noise`] it sets the position noise that the
+    /// torque-noise budget weighs ([`position_noise_rms`]).
+    pub encoder_quantum: Option<f64>,
+    /// Standard deviation `sigma_n` of the white position-measurement noise (per-unit position,
+    /// `>= 0`; `None`: none).
+    pub position_noise: Option<f64>,
+    /// B with (9) or (10) only: the largest rms torque-reference noise `sigma_m1R` (per-unit torque,
+    /// `> 0`) that a default filter constant and `Km` may give; `None`: structure A's on the same
+    /// drive and measurement (see [`crate::defaults`]). It chooses defaults: with the filter and
+    /// `km` (or `te`) both given, or with explicit gains, there is nothing to choose and it is
+    /// refused.
+    pub torque_noise_budget: Option<f64>,
+}
+
+/// Rms of the position-measurement noise (per-unit position): `sqrt(q^2/12 + sigma_n^2)`, uniform
+/// quantization noise of the quantum `q` plus the independent white noise of std `sigma_n`.
+/// The quantization term models a moving axis (the error of successive samples independent); a
+/// shaft at rest keeps a constant quantization error instead.
+pub fn position_noise_rms(quantum: f64, noise_std: f64) -> f64 {
+    (quantum / 12f64.sqrt()).hypot(noise_std)
 }
 
 /// Default acceptance: every significant pole of the exact discrete loop has a damping ratio of at
@@ -186,7 +235,19 @@ impl DesignRequest {
             output_gain: None,
             speed_filter: None,
             min_damping: None,
+            encoder_quantum: None,
+            position_noise: None,
+            torque_noise_budget: None,
         }
+    }
+
+    /// The rms position noise of the request's measurement, [`position_noise_rms`] (0 for an
+    /// ideal, noise-free measurement).
+    pub fn position_noise_rms(&self) -> f64 {
+        position_noise_rms(
+            self.encoder_quantum.unwrap_or(0.0),
+            self.position_noise.unwrap_or(0.0),
+        )
     }
 }
 
@@ -259,6 +320,49 @@ pub fn check_options(req: &DesignRequest) -> Result<(), DesignError> {
     }
     if let Some(f) = &req.speed_filter {
         f.validate()?;
+    }
+    for (field, v) in [
+        ("encoder_quantum", req.encoder_quantum),
+        ("position_noise", req.position_noise),
+    ] {
+        if let Some(v) = v {
+            finite(field, v)?;
+            if v < 0.0 {
+                return Err(DesignError::OutOfRange {
+                    field,
+                    value: v,
+                    constraint: "a position quantum or noise std >= 0 (0: none)",
+                });
+            }
+        }
+    }
+    if let Some(v) = req.torque_noise_budget {
+        positive("torque_noise_budget", v)?;
+        if !s.has_noise_budget() {
+            return Err(DesignError::NotApplicable {
+                field: "torque_noise_budget",
+                structure: s.static_name(),
+            });
+        }
+        let filter_given = match s {
+            Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => req.tf1.is_some(),
+            _ => req.tf2.is_some(),
+        };
+        if req.gains.is_some() {
+            return Err(DesignError::OutOfRange {
+                field: "torque_noise_budget",
+                value: v,
+                constraint: "the budget chooses design defaults; explicit gains have none",
+            });
+        }
+        if filter_given && (req.te.is_some() || req.km.is_some()) {
+            return Err(DesignError::OutOfRange {
+                field: "torque_noise_budget",
+                value: v,
+                constraint: "the budget chooses the filter constant or km; with both given \
+                             there is nothing left to choose",
+            });
+        }
     }
     if let Some(v) = req.min_damping {
         finite("min_damping", v)?;
