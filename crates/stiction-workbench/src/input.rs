@@ -280,6 +280,10 @@ struct RawStructure {
     ka: Option<f64>,
     #[schemars(range(min = ranges::MIN_DAMPING.lo, max = ranges::MIN_DAMPING.hi))]
     min_damping: Option<f64>,
+    /// B with (9) or (10): the largest rms torque-reference noise of a default design, in the
+    /// file's torque unit (default: structure A's on the same drive and encoder).
+    #[schemars(range(min = sb::NOISE_BUDGET.0, max = sb::NOISE_BUDGET.1))]
+    torque_noise_budget: Option<f64>,
     speed_controller: Option<String>,
     #[schemars(inner(range(min = ranges::FIR_COEFFICIENT.lo, max = ranges::FIR_COEFFICIENT.hi)))]
     speed_filter: Option<Vec<f64>>,
@@ -736,6 +740,39 @@ fn request(
         req.optimum = Some(opt);
     }
     let explicit = s.has_explicit_gains();
+    if let Some(b) = s.torque_noise_budget {
+        let key = format!("{p}.torque_noise_budget");
+        if !st.has_noise_budget() {
+            return Err(bad(format!(
+                "{key} does not apply to {what}: only the filtered estimators of B (filtered, \
+                 double-derivative) have a noise budget"
+            )));
+        }
+        if explicit {
+            not_for(
+                &key,
+                &s.torque_noise_budget,
+                "explicit gains (no design default)",
+            )?;
+        }
+        if s.tf.is_some() && (s.te.is_some() || s.km.is_some()) {
+            return Err(bad(format!(
+                "{key} does not apply with both tf and {} given: the budget chooses them",
+                if s.te.is_some() { "te" } else { "km" }
+            )));
+        }
+        let unit = if units.is_per_unit() {
+            "p.u. torque"
+        } else {
+            units.torque_unit()
+        };
+        req.torque_noise_budget = Some(units.torque_in(to_f64_check(
+            &key,
+            b,
+            b > 0.0,
+            &format!("> 0 ({unit} rms)"),
+        )?));
+    }
     if !explicit && form != SpeedControllerForm::Ip {
         return Err(bad(format!(
             "{p}.speed_controller = \"{}\" needs explicit gains (kw{}{}): the damping-optimum \
@@ -1106,6 +1143,12 @@ fn convert(
             })
             .collect::<Result<Vec<_>, InputError>>()?
     };
+    // Every design sees the measurement the engine simulates (the torque-noise budget weighs it).
+    let mut structures = structures;
+    for spec in &mut structures {
+        spec.request.encoder_quantum = engine.encoder_quantum;
+        spec.request.position_noise = engine.noise.map(|n| n.std_dev);
+    }
     let m = raw.metrics.as_ref();
     let headline = match m.and_then(|m| m.headline.as_deref()) {
         Some(h) => choose("metrics.headline", h, &FIELD_NAMES)?.to_string(),

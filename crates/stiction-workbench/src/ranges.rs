@@ -179,6 +179,13 @@ pub const MIN_DAMPING: Range = Range {
     hi: 0.99,
     why: "a damping ratio below 1",
 };
+/// `torque_noise_budget`: the largest rms torque-reference noise of a default design (p.u. torque).
+pub const TORQUE_NOISE_BUDGET: Range = Range {
+    lo: 1e-6,
+    hi: TORQUE_MAX,
+    why: "an rms torque noise between 1e-6 (below the resolution of any current loop) and 100 \
+          times the rated torque",
+};
 /// `output_gain` (p.u. torque per controller unit).
 pub const OUTPUT_GAIN: Range = Range {
     lo: 1e-9,
@@ -449,6 +456,11 @@ pub mod schema {
     pub const RATE: f64 = VALUE / SAMPLE_TIME.lo;
     /// Signal accelerations of any kind.
     pub const RATE_OF_RATE: f64 = VALUE / (SAMPLE_TIME.lo * SAMPLE_TIME.lo);
+    /// `torque_noise_budget` in any unit.
+    pub const NOISE_BUDGET: (f64, f64) = (
+        TORQUE_NOISE_BUDGET.lo * RATED_TORQUE.lo,
+        TORQUE_NOISE_BUDGET.hi * RATED_TORQUE.hi,
+    );
     /// `output_gain` in any unit.
     pub const OUTPUT_GAIN_ANY: (f64, f64) = (
         OUTPUT_GAIN.lo * RATED_TORQUE.lo,

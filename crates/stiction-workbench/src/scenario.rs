@@ -30,7 +30,8 @@ use crate::units::Units;
 pub struct StructureSpec {
     /// Display name (unique within the scenario), e.g. `A`, `B observer`.
     pub name: String,
-    /// The design request (its `drive` is the design model: `design_tm`, not the true `TM`).
+    /// The design request (its `drive` is the design model: `design_tm`, not the true `TM`; its
+    /// `encoder_quantum` and `position_noise` the engine's, as the parser sets them).
     pub request: DesignRequest,
     /// A test signal added at the controller output (controller units, after the limit), as in
     /// an identification experiment; `None` in normal operation.
@@ -167,6 +168,17 @@ fn design_error_text(e: &DesignError) -> String {
             fixed(*damping, 4),
             num(*limit),
             fixed(*pole_magnitude, 6)
+        ),
+        DesignError::NoiseBudget {
+            structure,
+            budget,
+            least_noise,
+        } => format!(
+            "no admissible default of {structure} meets `torque_noise_budget` = {} (per-unit rms \
+             torque): the least noisy candidate gives {}; raise the budget, or give the filter \
+             constant and `km`",
+            num(*budget),
+            num(*least_noise)
         ),
         other => other.to_string(),
     }

@@ -440,7 +440,7 @@ fn structure_a_shows_each_phenomenon() {
 /// The shipped position move is what its file says: within rated speed and torque (1.0 per-unit)
 /// for every structure, so the torque limit (set at rated) never clamps, and A stops within one
 /// encoder quantum (2e-6) of the target. Margins: the profile's own torque is TM TB a + friction =
-/// 0.1 * 7 + 0.079 = 0.78, measured peaks are 0.79..0.87, so 1.0 fails only if the scenario or the
+/// 0.1 * 7 + 0.079 = 0.78, measured peaks are 0.78..0.87, so 1.0 fails only if the scenario or the
 /// designs change materially; a clamped sample would read exactly 1.0 and fail `< 1.0`.
 #[test]
 fn position_move_stays_within_rated_speed_and_torque() {

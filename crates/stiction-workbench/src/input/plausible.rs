@@ -401,6 +401,13 @@ pub(super) fn check(
             &ranges::MIN_DAMPING,
             "",
         )?;
+        opt(
+            &k("torque_noise_budget"),
+            s.torque_noise_budget,
+            kt,
+            &ranges::TORQUE_NOISE_BUDGET,
+            &format!("{torque} rms"),
+        )?;
         let gain_unit = if per_unit {
             "p.u. torque per controller unit".to_string()
         } else {

@@ -109,3 +109,46 @@ fn engine_equals_the_exact_discrete_state_space_for_every_default_design() {
     }
     assert_eq!(checked, 14, "7 structures x 2 modes");
 }
+
+/// How the position noise enters, end to end: the engine (Gaussian noise added to the position,
+/// then the encoder's rounding) under the real cascade, friction off, holding position 0 for
+/// 100 s, against the design's `sigma_m1R = H2(noise -> m1R) sqrt(q^2/12 + sigma_n^2)`. With
+/// `sigma_n >= q/2` the rounding error is close to uniform and independent of the position (it is
+/// dithered), the regime of the `q^2/12` model. The window holds 50 000 samples with a
+/// correlation time of tens of samples: the rms is estimated to about 2 %; tolerance 5 %.
+#[test]
+fn engine_torque_noise_matches_the_designs_noise_budget_model() {
+    for (quantum, noise) in [(0.0, 1e-5), (2e-5, 1e-5)] {
+        let src = format!(
+            "name = \"noise\"\nduration = 100.0\n[drive]\nencoder_resolution = {quantum:e}\n\
+             noise = {noise:e}\nseed = 3\n[friction]\nmodel = \"none\"\n[reference]\n\
+             shape = \"constant\"\nvalue = 0.0\n\
+             [[structure]]\nname = \"A\"\nkind = \"standard\"\n\
+             [[structure]]\nname = \"B9\"\nkind = \"acceleration-feedback\"\nestimator = \"filtered\"\n\
+             [[structure]]\nname = \"B10\"\nkind = \"acceleration-feedback\"\n\
+             estimator = \"double-derivative\"\n"
+        );
+        let sc = stiction_workbench::parse("noise.toml", &src, None).unwrap();
+        let sigma = stiction_design::request::position_noise_rms(quantum, noise);
+        for i in 0..sc.structures.len() {
+            let run = sc.run(i).unwrap();
+            assert_eq!(
+                run.design.request.encoder_quantum,
+                (quantum > 0.0).then_some(quantum)
+            );
+            assert_eq!(run.design.request.position_noise, Some(noise));
+            let predicted = run
+                .design
+                .closed_loop()
+                .unwrap()
+                .torque_noise_rms(sigma)
+                .unwrap();
+            let measured = sc.metrics(&run.trace).torque_noise_rms.unwrap();
+            assert!(
+                (measured / predicted - 1.0).abs() < 0.05,
+                "q = {quantum}, sigma_n = {noise}, {}: measured {measured} vs predicted {predicted}",
+                run.structure
+            );
+        }
+    }
+}

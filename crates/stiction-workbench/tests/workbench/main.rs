@@ -8,6 +8,7 @@ mod controller;
 mod design_loop;
 mod identify;
 mod inputs;
+mod noise_budget;
 mod ranges;
 mod records;
 mod schema;

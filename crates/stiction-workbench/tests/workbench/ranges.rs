@@ -355,6 +355,18 @@ fn cases() -> Vec<(String, &'static str, &'static str, &'static str)> {
         (b("ideal", "te = V"), "structure[1].te", "1e-8", "1e-7"),
         (b("ideal", "km = V"), "structure[1].km", "101", "100"),
         (
+            b("filtered", "torque_noise_budget = V"),
+            "structure[1].torque_noise_budget",
+            "101",
+            "1e-6",
+        ),
+        (
+            b("double-derivative", "torque_noise_budget = V"),
+            "structure[1].torque_noise_budget",
+            "5e-7",
+            "100",
+        ),
+        (
             s("kind = \"disturbance-observer\"\ntf = V"),
             "structure[1].tf",
             "2e4",
@@ -807,6 +819,7 @@ fn the_readme_tables_give_the_codes_ranges() {
         ("`teo`", ranges::TIME_CONSTANT),
         ("`encoder_resolution`", ranges::ENCODER_QUANTUM),
         ("`output_gain`", ranges::OUTPUT_GAIN),
+        ("`torque_noise_budget`", ranges::TORQUE_NOISE_BUDGET),
     ] {
         let want = format!("`[{}, {}]`", n(r.lo), n(r.hi));
         assert!(
