@@ -749,15 +749,13 @@ fn request(
             )));
         }
         if explicit {
-            not_for(
-                &key,
-                &s.torque_noise_budget,
-                "explicit gains (no design default)",
-            )?;
+            return Err(bad(format!(
+                "{key} does not apply to explicit gains (no design default)"
+            )));
         }
         if s.tf.is_some() && (s.te.is_some() || s.km.is_some()) {
             return Err(bad(format!(
-                "{key} does not apply with both tf and {} given: the budget chooses them",
+                "{key} does not apply with both tf and {} given: the budget chooses one of them",
                 if s.te.is_some() { "te" } else { "km" }
             )));
         }

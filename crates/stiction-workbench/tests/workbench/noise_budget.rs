@@ -131,7 +131,7 @@ fn bad_budget_keys_say_key_constraint_and_range() {
                 "torque_noise_budget = 0.01\ntf = 0.002\nkm = 0.2",
             ),
             "structure[1].torque_noise_budget does not apply with both tf and km given: the \
-             budget chooses them",
+             budget chooses one of them",
         ),
         (
             b(
