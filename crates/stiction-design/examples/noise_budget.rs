@@ -76,14 +76,12 @@ fn main() -> Result<(), DesignError> {
                 &format!("A's, {default:.4}"),
                 &design(&request(s, None))?,
             )?;
-            for factor in [0.5, 0.25] {
-                let b = factor * a_noise;
-                row(
-                    &s.name(),
-                    &format!("{factor} A's, {b:.4}"),
-                    &design(&request(s, Some(b)))?,
-                )?;
-            }
+            let b = 0.5 * a_noise;
+            row(
+                &s.name(),
+                &format!("0.5 A's, {b:.4}"),
+                &design(&request(s, Some(b)))?,
+            )?;
         }
     }
     Ok(())
