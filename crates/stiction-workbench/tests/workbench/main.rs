@@ -9,6 +9,7 @@ mod controller;
 mod design_loop;
 mod identify;
 mod inputs;
+mod noise_budget;
 mod ranges;
 mod records;
 mod schema;
