@@ -187,19 +187,25 @@ fn in_the_study_the_filtered_estimators_beat_a_only_at_low_speed() {
     let index = |sc: &Scenario, s: Structure| {
         sc.structures
             .iter()
-            .position(|x| x.request.structure == s)
-            .unwrap()
+            .position(|x| x.request.structure == s && x.compensation.is_empty())
     };
     let headline = |sc: &Scenario, i: usize| {
         let run = sc.run(i).unwrap();
         sc.metrics(&run.trace).get(&sc.headline).unwrap()
     };
     let mut noisy = 0;
+    // The scenarios of the paper's structures (the compensation scenarios have no B).
     for sc in study::builtin().unwrap() {
-        let a = index(&sc, Structure::Standard);
+        let (Some(a), Some(_), Some(_)) = (
+            index(&sc, Structure::Standard),
+            index(&sc, filtered),
+            index(&sc, double),
+        ) else {
+            continue;
+        };
         let sigma = sc.structures[a].request.position_noise_rms();
         for s in [filtered, double] {
-            let i = index(&sc, s);
+            let i = index(&sc, s).unwrap();
             let budget = noise(&sc, a);
             if sigma == 0.0 {
                 assert_eq!(budget, 0.0);
@@ -216,7 +222,7 @@ fn in_the_study_the_filtered_estimators_beat_a_only_at_low_speed() {
             noisy += 1;
         }
         if sc.name.starts_with("low constant speed") {
-            let i = index(&sc, filtered);
+            let i = index(&sc, filtered).unwrap();
             assert!(headline(&sc, i) < headline(&sc, a), "low speed: (9) vs A");
         }
     }
