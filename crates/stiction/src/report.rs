@@ -6,64 +6,78 @@ use std::fmt::Write as _;
 use stiction_sim::FrictionModel;
 use stiction_workbench::Scenario;
 
-use crate::output::{cell, main_rows};
+use crate::output::{cell, main_rows, sig3};
 use stiction_workbench::ScenarioResult;
-use stiction_workbench::export::{mode_name, num};
+use stiction_workbench::export::mode_name;
 
 /// The friction model in words with its parameters.
 pub fn friction_text(f: &FrictionModel) -> String {
+    let g = sig3;
     match f {
         FrictionModel::None => "none".into(),
         FrictionModel::CoulombViscous(c) => {
-            format!("Coulomb + viscous, mC = {}, kv = {}", c.coulomb, c.viscous)
+            format!(
+                "Coulomb + viscous, mC = {}, kv = {}",
+                g(c.coulomb),
+                g(c.viscous)
+            )
         }
         FrictionModel::Karnopp(k) => format!(
             "Karnopp static + Coulomb + viscous, mS = {}, mC = {}, kv = {}",
-            k.breakaway, k.coulomb, k.viscous
+            g(k.breakaway),
+            g(k.coulomb),
+            g(k.viscous)
         ),
         FrictionModel::Stribeck(c) => format!(
             "Stribeck, mS = {}, mC = {}, kv = {}, wS = {}, exponent {}",
-            c.breakaway, c.coulomb, c.viscous, c.stribeck_speed, c.exponent
+            g(c.breakaway),
+            g(c.coulomb),
+            g(c.viscous),
+            g(c.stribeck_speed),
+            g(c.exponent)
         ),
         FrictionModel::LuGre(l) => format!(
             "LuGre, sigma0 = {}, sigma1 = {}, sigma2 = {}, mS = {}, mC = {}, wS = {}, exponent {}",
-            l.sigma0,
-            l.sigma1,
-            l.sigma2,
-            l.curve.breakaway,
-            l.curve.coulomb,
-            l.curve.stribeck_speed,
-            l.curve.exponent
+            g(l.sigma0),
+            g(l.sigma1),
+            g(l.sigma2),
+            g(l.curve.breakaway),
+            g(l.curve.coulomb),
+            g(l.curve.stribeck_speed),
+            g(l.curve.exponent)
         ),
     }
 }
 
 /// One line on the drive and the test.
 pub fn setup_text(sc: &Scenario) -> String {
+    let g = sig3;
     let mut t = format!(
         "{} mode, {} s; TM = {} s (design TM = {} s), TB = {} s, Tei = {} s, T = {} s",
         mode_name(sc),
-        sc.duration,
-        sc.plant.tm,
-        sc.design_tm,
-        sc.plant.tb,
-        sc.plant.tei,
-        sc.engine.sample_time
+        g(sc.duration),
+        g(sc.plant.tm),
+        g(sc.design_tm),
+        g(sc.plant.tb),
+        g(sc.plant.tei),
+        g(sc.engine.sample_time)
     );
     if let Some(l) = sc.plant.torque_limit {
-        let _ = write!(t, ", torque limit {l}");
+        let _ = write!(t, ", torque limit {}", g(l));
     }
     if let Some(q) = sc.engine.encoder_quantum {
-        let _ = write!(t, ", encoder quantum {}", num(q));
+        let _ = write!(t, ", encoder quantum {}", g(q));
     }
     if let Some(n) = sc.engine.noise {
-        let _ = write!(t, ", position noise {} (seed {})", num(n.std_dev), n.seed);
+        let _ = write!(t, ", position noise {} (seed {})", g(n.std_dev), n.seed);
     }
     if let Some(c) = sc.plant.cogging {
         let _ = write!(
             t,
             ", cogging {} x sin(2 pi {} a + {})",
-            c.amplitude, c.periods_per_unit, c.phase
+            g(c.amplitude),
+            g(c.periods_per_unit),
+            g(c.phase)
         );
     }
     let _ = write!(t, "; friction: {}.", friction_text(&sc.friction));
@@ -76,9 +90,9 @@ pub fn setup_text(sc: &Scenario) -> String {
             u.position_unit(),
             u.speed_unit(),
             u.torque_unit(),
-            num(u.speed_base),
+            g(u.speed_base),
             u.speed_unit(),
-            num(u.torque_base),
+            g(u.torque_base),
             u.torque_unit()
         );
     }
@@ -102,16 +116,24 @@ pub fn esc(s: &str) -> String {
 }
 
 pub fn html_table(header: &[&str], rows: &[Vec<String>]) -> String {
+    html_table_marked(header, rows, &[])
+}
+
+/// A table whose cells `(row, column)` in `best` are marked as the best value of their column
+/// (`class="best"`: bold on a tint, explained where the table is introduced).
+pub fn html_table_marked(header: &[&str], rows: &[Vec<String>], best: &[(usize, usize)]) -> String {
     let mut s = String::from("<table><thead><tr>");
     for h in header {
         let _ = write!(s, "<th>{}</th>", esc(h));
     }
     s.push_str("</tr></thead><tbody>");
-    for r in rows {
+    for (i, r) in rows.iter().enumerate() {
         s.push_str("<tr>");
         for (j, c) in r.iter().enumerate() {
             if j == 0 {
                 let _ = write!(s, "<th>{}</th>", esc(c));
+            } else if best.contains(&(i, j)) {
+                let _ = write!(s, "<td class=\"best\">{}</td>", esc(c));
             } else {
                 let _ = write!(s, "<td>{}</td>", esc(c));
             }
@@ -120,6 +142,43 @@ pub fn html_table(header: &[&str], rows: &[Vec<String>]) -> String {
     }
     s.push_str("</tbody></table>");
     s
+}
+
+/// The best realizable value of each column: the smallest magnitude (lower is better for every
+/// metric the tables show) among the rows that are candidates (`candidate(row)`), all ties
+/// marked; `-` cells (does not occur) count as 0 for a limit-cycle or oscillation amplitude
+/// column (`absent_is_zero(column)`) and are skipped otherwise.
+pub fn best_cells(
+    values: &[Vec<Option<f64>>],
+    candidate: impl Fn(usize) -> bool,
+    absent_is_zero: impl Fn(usize) -> bool,
+) -> Vec<(usize, usize)> {
+    let columns = values.first().map_or(0, Vec::len);
+    let mut out = Vec::new();
+    for j in 0..columns {
+        let v = |i: usize| -> Option<f64> {
+            let x = values[i][j].map(f64::abs);
+            if x.is_none() && absent_is_zero(j) {
+                Some(0.0)
+            } else {
+                x
+            }
+        };
+        let best = (0..values.len())
+            .filter(|&i| candidate(i))
+            .filter_map(v)
+            .min_by(f64::total_cmp);
+        if let Some(b) = best {
+            // Ties at the shown precision: the same 3 significant digits.
+            let shown = sig3(b);
+            for i in (0..values.len()).filter(|&i| candidate(i)) {
+                if v(i).is_some_and(|x| sig3(x) == shown) {
+                    out.push((i, j + 1));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Design rows: Te, TI, Kw, Km, Ka, TS, filters, largest |z|, accepted.
@@ -361,6 +420,48 @@ pub fn reading(sr: &ScenarioResult) -> String {
     out
 }
 
+/// `label [unit]` for a metric in the report: the file's units in an SI scenario, per-unit ones
+/// (`p.u.`, `s`) otherwise.
+fn html_label(sc: &Scenario, name: &str, label: &str) -> String {
+    if !sc.units.is_per_unit() {
+        return stiction_workbench::export::metric_label(sc, name, label);
+    }
+    let unit = match name {
+        "iae" | "itae" => Some(if name == "iae" { "p.u. s" } else { "p.u. s^2" }),
+        "ise" => Some("p.u.^2 s"),
+        "max_abs_error"
+        | "final_error"
+        | "steady_state_error"
+        | "limit_cycle_amplitude"
+        | "oscillation_amplitude"
+        | "reversal_peak_error"
+        | "load_peak_deviation"
+        | "speed_ripple_rms"
+        | "speed_ripple_pp"
+        | "torque_ref_rms"
+        | "torque_noise_rms" => Some("p.u."),
+        "rise_time" | "settling_time" | "stuck_time" | "limit_cycle_period"
+        | "oscillation_period" | "flat_spot_duration" | "load_recovery_time" => Some("s"),
+        "overshoot_percent" => Some("%"),
+        _ => None,
+    };
+    match unit {
+        Some(u) => format!("{label} [{u}]"),
+        None => label.to_string(),
+    }
+}
+
+/// The header of a scenario's metrics table in the report, every column with its unit.
+fn html_main_header(sr: &ScenarioResult) -> Vec<String> {
+    let mut h = vec!["structure".to_string()];
+    h.extend(
+        crate::output::MAIN_COLUMNS
+            .iter()
+            .map(|(t, k)| html_label(&sr.scenario, k, t)),
+    );
+    h
+}
+
 /// The start of a self-contained HTML page, through `<body>`: the one style of every report.
 pub fn page_start(title: &str) -> String {
     format!(
@@ -369,8 +470,9 @@ pub fn page_start(title: &str) -> String {
          body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}\
          table{{border-collapse:collapse;margin:0.8em 0;font-size:0.85em}}\
          th,td{{border:1px solid #bbb;padding:3px 7px}}td{{text-align:right}}\
-         thead th{{background:#eee}}.note{{color:#555}}svg{{max-width:100%;height:auto}}\
-         details{{overflow-x:auto}}</style></head><body>\n",
+         td{{white-space:nowrap}}thead th{{background:#eee}}\
+         td.best{{font-weight:bold;background:#e3ecfa}}.note{{color:#555}}\
+         svg{{max-width:100%;height:auto}}details{{overflow-x:auto}}</style></head><body>\n",
         esc(title)
     )
 }
@@ -395,11 +497,26 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         let _ = writeln!(
             s,
             "<h2>Main table</h2>\n<p class=\"note\">One column per scenario with its headline \
-             metric ({}); - where it does not occur.</p>",
+             metric ({}); - where it does not occur; in bold the best value of each column among \
+             the structures that can be built (not B/ideal).</p>",
             esc(&crate::output::study_legend(results))
         );
         let hr: Vec<&str> = h.iter().map(String::as_str).collect();
-        s.push_str(&html_table(&hr, &rows));
+        let shared = crate::output::shared(results);
+        let values: Vec<Vec<Option<f64>>> = (0..rows.len())
+            .map(|i| {
+                shared
+                    .iter()
+                    .map(|sr| headline_value(&sr.structures[i], &sr.scenario.headline))
+                    .collect()
+            })
+            .collect();
+        let best = best_cells(
+            &values,
+            |i| !is_reference(&shared[0].structures[i]),
+            |_| false,
+        );
+        s.push_str(&html_table_marked(&hr, &rows, &best));
     }
     for (sr, svg) in results.iter().zip(svgs) {
         let sc = &sr.scenario;
@@ -424,24 +541,40 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
             );
             s.push_str(&html_table(&["structure", "methods"], &methods));
         }
-        s.push_str("<h3>Metrics</h3>");
-        let h = crate::output::main_header(sr);
+        s.push_str(
+            "<h3>Metrics</h3>\n<p class=\"note\">In bold the best value of each column among the \
+             structures that can be built.</p>",
+        );
+        let h = html_main_header(sr);
         let h: Vec<&str> = h.iter().map(String::as_str).collect();
-        s.push_str(&html_table(&h, &main_rows(sr)));
-        let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
-        // Every metric, for the record (definitions in the README).
-        let labels: Vec<String> = stiction_workbench::metrics::FIELD_NAMES
-            .iter()
-            .map(|n| stiction_workbench::export::metric_label(&sr.scenario, n, n))
-            .collect();
-        let mut h = vec!["structure"];
-        h.extend(labels.iter().map(String::as_str));
-        let rows: Vec<Vec<String>> = sr
+        let values: Vec<Vec<Option<f64>>> = sr
             .structures
             .iter()
             .map(|r| {
-                let mut row = vec![r.run.structure.clone()];
-                row.extend(r.metrics.fields().iter().map(|(_, v)| cell(*v)));
+                crate::output::MAIN_COLUMNS
+                    .iter()
+                    .map(|(_, k)| r.metrics.get(k))
+                    .collect()
+            })
+            .collect();
+        let best = best_cells(
+            &values,
+            |i| !is_reference(&sr.structures[i]),
+            |j| crate::output::MAIN_COLUMNS[j].1 == "limit_cycle_amplitude",
+        );
+        s.push_str(&html_table_marked(&h, &main_rows(sr), &best));
+        let _ = writeln!(s, "<p><b>Reading.</b> {}</p>", esc(&reading(sr)));
+        // Every metric, for the record (definitions in the README): one row per metric, one
+        // column per structure, so that it fits the page however many metrics there are.
+        let mut h = vec!["metric"];
+        h.extend(sr.structures.iter().map(|r| r.run.structure.as_str()));
+        let fields: Vec<_> = sr.structures.iter().map(|r| r.metrics.fields()).collect();
+        let rows: Vec<Vec<String>> = stiction_workbench::metrics::FIELD_NAMES
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                let mut row = vec![html_label(sc, n, n)];
+                row.extend(fields.iter().map(|f| cell(f[k].1)));
                 row
             })
             .collect();
@@ -489,6 +622,55 @@ mod tests {
             text.contains("B/ideal (") && text.contains("is a reference, not a candidate"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn best_cells_mark_the_smallest_magnitude_among_candidates_with_ties() {
+        let v = vec![
+            vec![Some(3.0), None, Some(-1e-3)],
+            vec![Some(1.0), Some(2.0), Some(5e-4)],
+            vec![Some(2.0), None, Some(-5.0004e-4)],
+            vec![Some(0.5), Some(0.1), None],
+        ];
+        // Row 3 is a reference (not a candidate); column 1 counts "-" as 0.
+        let best = best_cells(&v, |i| i != 3, |j| j == 1);
+        assert_eq!(best, vec![(1, 1), (0, 2), (2, 2), (1, 3), (2, 3)]);
+    }
+
+    #[test]
+    fn the_report_marks_the_best_realizable_values_and_transposes_all_metrics() {
+        let sr = study_of(STEP);
+        let html = html(std::slice::from_ref(&sr), &[String::new()]);
+        // The IAE column: the best realizable structure's value is marked, B/ideal's never.
+        let best = sr
+            .structures
+            .iter()
+            .filter(|r| !is_reference(r))
+            .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
+            .unwrap();
+        assert!(html.contains(&format!(
+            "<td class=\"best\">{}</td>",
+            cell(Some(best.metrics.iae))
+        )));
+        let ideal = sr.structures.iter().find(|r| is_reference(r)).unwrap();
+        assert!(
+            !html.contains(&format!(
+                "<td class=\"best\">{}</td>",
+                cell(Some(ideal.metrics.iae))
+            )) || cell(Some(ideal.metrics.iae)) == cell(Some(best.metrics.iae))
+        );
+        // All metrics: one row per metric, one column per structure, units in the labels.
+        let all = &html[html.find("<summary>All metrics</summary>").unwrap()..];
+        let all = &all[..all.find("</table>").unwrap()];
+        assert_eq!(
+            all.matches("<tr>").count(),
+            1 + stiction_workbench::metrics::FIELD_NAMES.len()
+        );
+        assert!(all.contains("<th>iae [p.u. s]</th>"));
+        assert!(all.contains("<th>settling_time [s]</th>"));
+        let first_row = &all[all.find("<tbody><tr>").unwrap()..];
+        let first_row = &first_row[..first_row.find("</tr>").unwrap()];
+        assert_eq!(first_row.matches("<td").count(), sr.structures.len());
     }
 
     #[test]
