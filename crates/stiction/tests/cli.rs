@@ -1865,3 +1865,128 @@ fn compensation_study_shows_what_the_model_document_says() {
         assert!((iae(s) / iae("A + speed FF") - 1.0).abs() < 0.05, "{s}");
     }
 }
+
+/// The Chromium to render with: `STICTION_CHROMIUM`, else `chromium` on the PATH or Debian's
+/// `/usr/bin/chromium`. `None` when there is none.
+fn chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("STICTION_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .map(|d| d.join("chromium"))
+        .chain([PathBuf::from("/usr/bin/chromium")])
+        .find(|p| p.is_file())
+}
+
+/// The page check run inside the browser: errors are collected from the first script on, then,
+/// once the page has loaded (every `<details>` opened), the layout at the window's width is
+/// measured and written into the page as JSON, which `--dump-dom` prints.
+const PAGE_CHECK: &str = r#"<script>
+window.__errors = [];
+window.addEventListener('error', e => window.__errors.push(String(e.message || e.type)), true);
+const __consoleError = console.error;
+console.error = (...a) => { window.__errors.push(a.join(' ')); __consoleError(...a); };
+window.addEventListener('load', () => {
+  document.querySelectorAll('details').forEach(d => d.open = true);
+  const vw = document.documentElement.clientWidth;
+  const tables = [...document.querySelectorAll('table')].map(t => {
+    const r = t.getBoundingClientRect();
+    return { right: r.right, width: r.width };
+  });
+  const figures = [...document.querySelectorAll('figure')].map(f => {
+    const s = f.querySelector('svg');
+    if (!s) return { svg: false };
+    const r = s.getBoundingClientRect();
+    return { svg: true, width: r.width, height: r.height,
+             marks: s.querySelectorAll('path, polyline, line, circle, rect').length };
+  });
+  const out = document.createElement('pre');
+  out.id = 'stiction-check';
+  out.textContent = JSON.stringify({
+    viewport: vw, page_width: document.documentElement.scrollWidth,
+    tables, figures, errors: window.__errors });
+  document.body.appendChild(out);
+});
+</script>"#;
+
+/// `report.html` in headless Chromium at 1400 px: every figure is there and drawn, no console or
+/// page error, no table wider than the viewport, no horizontal scrolling. Skipped (and said so)
+/// without Chromium, unless `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a failure.
+#[test]
+fn report_renders_in_headless_chromium_at_1400_px() {
+    let Some(browser) = chromium() else {
+        assert!(
+            std::env::var_os("STICTION_REQUIRE_BROWSER").is_none(),
+            "STICTION_REQUIRE_BROWSER is set but no chromium was found"
+        );
+        eprintln!("browser check skipped: no chromium (install Debian's chromium to run it)");
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let o = tmp.path().join("o");
+    bin().arg("compare").arg("--out").arg(&o).assert().success();
+    let html = std::fs::read_to_string(o.join("report.html")).unwrap();
+    let head = html.find("<head>").expect("a head") + "<head>".len();
+    let checked = format!("{}{PAGE_CHECK}{}", &html[..head], &html[head..]);
+    let page = tmp.path().join("checked.html");
+    std::fs::write(&page, checked).unwrap();
+    let out = std::process::Command::new(&browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--window-size=1400,1000",
+            "--virtual-time-budget=20000",
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let a = dom
+        .find("<pre id=\"stiction-check\">")
+        .expect("the page check ran")
+        + "<pre id=\"stiction-check\">".len();
+    let b = a + dom[a..].find("</pre>").unwrap();
+    let json = dom[a..b]
+        .replace("&quot;", "\"")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&");
+    let v: Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let errors = v["errors"].as_array().unwrap();
+    assert!(errors.is_empty(), "page errors: {errors:?}");
+    let vw = v["viewport"].as_f64().unwrap();
+    assert!(vw > 1300.0 && vw <= 1400.0, "viewport {vw}");
+    assert!(
+        v["page_width"].as_f64().unwrap() <= vw,
+        "the page scrolls sideways"
+    );
+    let tables = v["tables"].as_array().unwrap();
+    assert!(tables.len() >= 3 * 9, "{} tables", tables.len());
+    for (i, t) in tables.iter().enumerate() {
+        assert!(
+            t["right"].as_f64().unwrap() <= vw + 0.5,
+            "table {i} is wider than the page: {t}"
+        );
+    }
+    let figures = v["figures"].as_array().unwrap();
+    assert!(figures.len() >= 9, "{} figures", figures.len());
+    for (i, f) in figures.iter().enumerate() {
+        assert!(f["svg"].as_bool().unwrap(), "figure {i} has no svg");
+        assert!(
+            f["width"].as_f64().unwrap() > 100.0 && f["height"].as_f64().unwrap() > 100.0,
+            "figure {i} is not drawn: {f}"
+        );
+        assert!(
+            f["marks"].as_f64().unwrap() > 10.0,
+            "figure {i} is empty: {f}"
+        );
+    }
+}
