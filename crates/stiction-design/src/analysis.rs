@@ -129,6 +129,30 @@ pub struct Stiffness {
     pub omega_at_minimum: f64,
 }
 
+impl Stiffness {
+    /// The stiffness of compliances `|G|` on the grid `omega`.
+    fn of(omega: Vec<f64>, compliance: Vec<f64>) -> Self {
+        let stiffness: Vec<f64> = compliance.iter().map(|g| 1.0 / g).collect();
+        let (imin, minimum) =
+            stiffness
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |acc, (i, s)| if s < acc.1 { (i, s) } else { acc },
+                );
+        Self {
+            low_frequency: stiffness[0],
+            minimum,
+            omega_at_minimum: omega[imin],
+            omega,
+            compliance,
+            stiffness,
+        }
+    }
+}
+
 /// Everything the linear analysis reports for one design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
@@ -147,8 +171,11 @@ pub struct Analysis {
     /// Unit step of the continuous equivalent `1/A(s)` of the design's polynomial (fine grid,
     /// `Te/200`): what the damping optimum promises. `None` without a polynomial (the p form).
     pub continuous_step: Option<StepResponse>,
-    /// Load-torque stiffness.
+    /// Load-torque stiffness of the controlled output (position, or speed in speed mode).
     pub stiffness: Stiffness,
+    /// Load-torque stiffness of the position in both modes (load torque per position deviation;
+    /// the same as `stiffness` in position mode): what holds the axis against a disturbance.
+    pub position_stiffness: Stiffness,
     /// H2 gain from position noise (white, per sample) to the torque reference `m1R`.
     pub noise_gain: f64,
 }
@@ -210,31 +237,24 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
     let nyq = std::f64::consts::PI / t;
     let m = opt.frequencies.max(2);
     let omega_min = opt.omega_min.max(1e-9).min(nyq / 10.0);
-    let mut omega = Vec::with_capacity(m);
+    // Stop just short of Nyquist (z = -1 exactly can be a pole of a differencing estimator).
+    let omega: Vec<f64> = (0..m)
+        .map(|i| omega_min * (nyq * 0.999 / omega_min).powf(i as f64 / (m - 1) as f64))
+        .collect();
     let mut compliance = Vec::with_capacity(m);
-    for i in 0..m {
-        // Stop just short of Nyquist (z = -1 exactly can be a pole of a differencing estimator).
-        let w = omega_min * (nyq * 0.999 / omega_min).powf(i as f64 / (m - 1) as f64);
-        omega.push(w);
+    for &w in &omega {
         compliance.push(lp.frequency_response(INPUT_LOAD, out_idx, w)?.norm());
     }
-    let stiffness: Vec<f64> = compliance.iter().map(|g| 1.0 / g).collect();
-    let (imin, minimum) =
-        stiffness
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |acc, (i, s)| if s < acc.1 { (i, s) } else { acc },
-            );
-    let stiffness = Stiffness {
-        low_frequency: stiffness[0],
-        minimum,
-        omega_at_minimum: omega[imin],
-        omega,
-        compliance,
-        stiffness,
+    let stiffness = Stiffness::of(omega.clone(), compliance);
+    let position_stiffness = match mode {
+        LoopMode::Position => stiffness.clone(),
+        LoopMode::Speed => {
+            let mut compliance = Vec::with_capacity(m);
+            for &w in &omega {
+                compliance.push(lp.position_response(INPUT_LOAD, w)?.norm());
+            }
+            Stiffness::of(omega, compliance)
+        }
     };
     let noise_gain = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)?;
     let te = design.tuning.te;
@@ -262,6 +282,7 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
         step,
         continuous_step,
         stiffness,
+        position_stiffness,
         noise_gain,
     })
 }

@@ -78,6 +78,9 @@ pub struct ClosedLoop {
     pub d: DMatrix<f64>,
     /// Meaning of each state.
     pub states: Vec<StateKind>,
+    /// Speed mode, where the position is not a state: the position increment
+    /// `a((k+1)T) - a(kT) = inc_c x[k] + inc_d u[k]` as `(inc_c, inc_d)`; `None` in position mode.
+    pub position_increment: Option<(DVector<f64>, DVector<f64>)>,
 }
 
 struct Prober<'a> {
@@ -140,6 +143,9 @@ impl Prober<'_> {
         let mut y = vec![m1r, m1, w, out.speed_meas];
         if np == 3 {
             y.push(a);
+        } else {
+            // Not an output of the loop: the position increment, split off by `ClosedLoop::new`.
+            y.push(next[2]);
         }
         (xn, y)
     }
@@ -175,7 +181,8 @@ impl ClosedLoop {
         };
         let np = pr.np();
         let n = np + nc;
-        let ny = np + 2;
+        // Outputs, plus the position increment in speed mode (split off below).
+        let ny = 5;
         let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
         if x0.iter().chain(&y0).any(|v| !v.is_finite()) {
             // 0 * inf in the plant or the controller coefficients.
@@ -213,6 +220,12 @@ impl ClosedLoop {
                 largest: a.iter().chain(b.iter()).fold(0.0, |m, v| m.max(v.abs())),
             });
         }
+        let mut position_increment = None;
+        if np == 2 {
+            position_increment = Some((c.row(4).transpose(), d.row(4).transpose()));
+            c = c.remove_row(4);
+            d = d.remove_row(4);
+        }
         let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
         if np == 3 {
             states.push(StateKind::Position);
@@ -231,6 +244,7 @@ impl ClosedLoop {
             c,
             d,
             states,
+            position_increment,
         })
     }
 
@@ -290,13 +304,12 @@ impl ClosedLoop {
         out
     }
 
-    /// Frequency response `y_out/u_in` at `z = exp(j w T)`.
-    pub fn frequency_response(
+    /// `(zI - A)^-1 b` for the input column `input` at `z = exp(j w T)`, and that `z`.
+    fn resolvent(
         &self,
         input: usize,
-        output: usize,
         omega: f64,
-    ) -> Result<Complex<f64>, DesignError> {
+    ) -> Result<(DVector<Complex<f64>>, Complex<f64>), DesignError> {
         let n = self.order();
         let z = Complex::from_polar(1.0, omega * self.sample_time);
         let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
@@ -309,11 +322,44 @@ impl ClosedLoop {
             .lu()
             .solve(&bcol)
             .ok_or(DesignError::Numerical("frequency on a pole"))?;
+        Ok((x, z))
+    }
+
+    /// Frequency response `y_out/u_in` at `z = exp(j w T)`.
+    pub fn frequency_response(
+        &self,
+        input: usize,
+        output: usize,
+        omega: f64,
+    ) -> Result<Complex<f64>, DesignError> {
+        let (x, _) = self.resolvent(input, omega)?;
         let mut g = Complex::new(self.d[(output, input)], 0.0);
-        for i in 0..n {
+        for i in 0..self.order() {
             g += x[i] * self.c[(output, i)];
         }
         Ok(g)
+    }
+
+    /// Frequency response from `input` to the position `a(kT)` at `z = exp(j w T)`, in both
+    /// modes: the output [`OUTPUT_POSITION`] in position mode; in speed mode, where the position
+    /// is not a state, the response of its increment over `z - 1` (the sum of the increments).
+    /// `w > 0` in speed mode (the position of a speed loop has its pole at `z = 1`).
+    pub fn position_response(&self, input: usize, omega: f64) -> Result<Complex<f64>, DesignError> {
+        let Some((inc_c, inc_d)) = &self.position_increment else {
+            return self.frequency_response(input, OUTPUT_POSITION, omega);
+        };
+        let (x, z) = self.resolvent(input, omega)?;
+        let mut g = Complex::new(inc_d[input], 0.0);
+        for i in 0..self.order() {
+            g += x[i] * inc_c[i];
+        }
+        let den = z - Complex::new(1.0, 0.0);
+        if den.norm() == 0.0 {
+            return Err(DesignError::Numerical(
+                "the position of a speed loop at zero frequency",
+            ));
+        }
+        Ok(g / den)
     }
 
     /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:

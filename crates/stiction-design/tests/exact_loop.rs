@@ -443,6 +443,81 @@ fn low_frequency_stiffness_of_the_position_loop() {
     assert!(c.stiffness.low_frequency > 100.0 * a.stiffness.low_frequency);
 }
 
+/// The position of a speed loop under a load torque (not a state of the reduced loop):
+/// `ClosedLoop::position_response` against the real cascade driving the ZOH plant, position
+/// included, with a sampled sinusoidal load (the complex amplitude of the position over whole
+/// periods once the transient has gone), and its low-frequency limit: a/m2 -> -TI/TB, since the
+/// integral of wm is TB/T times the exact position difference (A: stiffness TB/TI).
+#[test]
+fn position_response_of_the_speed_loop() {
+    use stiction_control::{CascadeInput, CascadeState};
+    for s in [
+        Structure::Standard,
+        Structure::AccelerationFeedback(EstimatorKind::Observer),
+        Structure::DisturbanceObserver,
+    ] {
+        let d = design(&request(LoopMode::Speed, s)).unwrap();
+        let lp = d.closed_loop().unwrap();
+        let t = d.request.drive.sample_time;
+        let p = d.request.drive.zoh();
+        for period in [40usize, 400] {
+            let w = 2.0 * std::f64::consts::PI / (period as f64 * t);
+            let (skip, keep) = (50 * period, 10 * period);
+            let mut x = nalgebra::Vector3::<f64>::zeros();
+            let mut st = CascadeState::default();
+            let mut y = Complex::new(0.0, 0.0);
+            for k in 0..skip + keep {
+                let m2 = (w * k as f64 * t).sin();
+                if k >= skip {
+                    y += Complex::from_polar(x[2], -w * k as f64 * t);
+                }
+                let o = d.cascade.update(
+                    &mut st,
+                    CascadeInput {
+                        reference: 0.0,
+                        position: x[2],
+                        measured_accel_torque: x[0] - m2,
+                        injected: 0.0,
+                    },
+                );
+                x = p.phi * x + p.gamma_torque * o.output + p.gamma_load * m2;
+            }
+            // sin(wkT) in gives |G| sin(wkT + arg G) out, whose amplitude 2/N sum y e^-jwkT is -j G.
+            let measured = y * Complex::new(0.0, 2.0 / keep as f64);
+            let g = lp.position_response(INPUT_LOAD, w).unwrap();
+            assert!(
+                (measured - g).norm() <= 1e-6 * g.norm(),
+                "{} at {period} samples: {measured} vs {g}",
+                s.name()
+            );
+        }
+    }
+    let d = design(&request(LoopMode::Speed, Structure::Standard)).unwrap();
+    let lp = d.closed_loop().unwrap();
+    let tb = d.request.drive.tb;
+    let g = lp.position_response(INPUT_LOAD, 1e-4).unwrap();
+    let want = d.tuning.ti / tb;
+    assert!(
+        (g.re + want).abs() <= 1e-6 * want && g.im.abs() <= 1e-3 * want,
+        "{g}"
+    );
+    let a = analyze(&d).unwrap();
+    let low = a.position_stiffness.low_frequency;
+    assert!((low - tb / d.tuning.ti).abs() <= 1e-3 * low, "{low}");
+    // In position mode it is the position output itself.
+    let d = design(&request(LoopMode::Position, Structure::Standard)).unwrap();
+    let lp = d.closed_loop().unwrap();
+    for w in [0.1, 10.0, 1000.0] {
+        assert_eq!(
+            lp.position_response(INPUT_LOAD, w).unwrap(),
+            lp.frequency_response(INPUT_LOAD, OUTPUT_POSITION, w)
+                .unwrap()
+        );
+    }
+    let a = analyze(&d).unwrap();
+    assert_eq!(a.position_stiffness, a.stiffness);
+}
+
 #[test]
 fn bad_requests_name_the_field() {
     // te above the Km = 0 value (6 ms in speed mode for B/ideal, TS = 1.5 ms) -> Km < 0.
