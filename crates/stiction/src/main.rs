@@ -348,19 +348,21 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
     };
     let results = run_prepared(prepared, &finish)?;
     let sr = &results[0];
-    let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
+    let figures = plot::figures(sr).map_err(Failure::Run)?;
     staging.stream("metrics.json", |w| {
         serde_json::to_writer_pretty(&mut *w, &export::scenario_json(sr))?;
         w.write_all(b"\n")
     })?;
-    staging.write(&format!("{}.svg", slug(&sr.scenario.name)), svg.as_bytes())?;
+    for f in &figures {
+        staging.write(&f.file, f.svg.as_bytes())?;
+    }
     staging.commit()?;
     print(&format!(
         "{}\n{}\nall metrics\n{}\nwrote {} files to {}\n",
         sr.scenario.name,
         output::main_table(sr),
         output::all_metrics_table(sr),
-        sr.structures.len() + 2,
+        sr.structures.len() + 1 + figures.len(),
         out.display()
     ))
 }
@@ -387,17 +389,14 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
     let results = run_prepared(prepared, &|sc, r| Ok(plot::keep_for_plot(sc, r)))?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;
-    let svgs: Vec<String> = results
+    let figures: Vec<Vec<plot::Figure>> = results
         .par_iter()
-        .map(plot::scenario_svg)
+        .map(plot::figures)
         .collect::<Result<_, _>>()
         .map_err(Failure::Run)?;
     let mut files_out: Vec<(String, Vec<u8>)> = Vec::new();
-    for (sr, svg) in results.iter().zip(&svgs) {
-        files_out.push((
-            format!("{}.svg", slug(&sr.scenario.name)),
-            svg.clone().into_bytes(),
-        ));
+    for f in figures.iter().flatten() {
+        files_out.push((f.file.clone(), f.svg.clone().into_bytes()));
     }
     let js = serde_json::json!({
         "scenarios": results.iter().map(export::scenario_json).collect::<Vec<_>>(),
@@ -407,7 +406,7 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
     files_out.push(("metrics.json".into(), js.into_bytes()));
     files_out.push((
         "report.html".into(),
-        report::html(&results, &svgs).into_bytes(),
+        report::html(&results, &figures).into_bytes(),
     ));
     dest.write(&files_out)?;
     let mut s = String::new();

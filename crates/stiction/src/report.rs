@@ -380,8 +380,18 @@ pub fn inline_svg(svg: &str) -> &str {
     svg.find("<svg").map_or(svg, |i| &svg[i..])
 }
 
+/// A figure inline, without its XML prolog, with its caption.
+fn figure_html(f: &crate::plot::Figure) -> String {
+    format!(
+        "<figure>{}<figcaption class=\"note\">{} (<code>{}</code>)</figcaption></figure>\n",
+        inline_svg(&f.svg),
+        esc(&f.caption),
+        esc(&f.file)
+    )
+}
+
 /// The whole report.
-pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
+pub fn html(results: &[ScenarioResult], figures: &[Vec<crate::plot::Figure>]) -> String {
     let mut s = page_start("stiction: friction compensation comparison (simulated)");
     s.push_str(
         "<h1>Friction compensation: comparison of structures A, B, C</h1>\n\
@@ -401,7 +411,7 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         let hr: Vec<&str> = h.iter().map(String::as_str).collect();
         s.push_str(&html_table(&hr, &rows));
     }
-    for (sr, svg) in results.iter().zip(svgs) {
+    for (sr, figs) in results.iter().zip(figures) {
         let sc = &sr.scenario;
         let _ = writeln!(s, "<h2>{}</h2>", esc(&labelled(&sc.name)));
         let _ = writeln!(s, "<p class=\"note\">{}</p>", esc(&setup_text(sc)));
@@ -448,11 +458,17 @@ pub fn html(results: &[ScenarioResult], svgs: &[String]) -> String {
         s.push_str("<details><summary>All metrics</summary>");
         s.push_str(&html_table(&h, &rows));
         s.push_str("</details>\n");
-        // Inline the SVG without its XML prolog.
-        let body = inline_svg(svg);
-        s.push_str("<figure>");
-        s.push_str(body);
-        s.push_str("</figure>\n");
+        // The time responses, then the views of the exact loops and the friction curve.
+        if let Some((time, rest)) = figs.split_first() {
+            s.push_str(&figure_html(time));
+            s.push_str(
+                "<h3>Loop analysis</h3>\n<p class=\"note\">The exact sampled-data loop of each \
+                 structure's design (docs/MODEL.md section 10): friction off, no torque limit.</p>\n",
+            );
+            for f in rest {
+                s.push_str(&figure_html(f));
+            }
+        }
     }
     s.push_str("</body></html>\n");
     s

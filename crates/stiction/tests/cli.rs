@@ -149,7 +149,8 @@ fn every_shipped_scenario_simulates_and_parses_back() {
                     .is_some_and(|e| e == "svg")
             })
             .count();
-        assert_eq!(svg, 1);
+        // The time responses, the pole map, the stiffness, the step response, the friction curve.
+        assert_eq!(svg, 5);
     }
 }
 
@@ -278,7 +279,8 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
     names.sort();
     assert!(names.contains(&"report.html".to_string()));
     assert!(names.contains(&"metrics.json".to_string()));
-    assert_eq!(names.iter().filter(|n| n.ends_with(".svg")).count(), 9);
+    // Five figures per scenario.
+    assert_eq!(names.iter().filter(|n| n.ends_with(".svg")).count(), 45);
     for n in &names {
         assert_eq!(
             std::fs::read(a.join(n)).unwrap(),
@@ -287,7 +289,18 @@ fn compare_builtin_study_is_deterministic_and_self_contained() {
         );
     }
     let html = std::fs::read_to_string(a.join("report.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 9, "figures inline");
+    assert_eq!(html.matches("<svg").count(), 45, "figures inline");
+    // Figures inlined into one page share no element id (their clip paths).
+    let ids: Vec<&str> = html
+        .split(" id=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    let unique: std::collections::BTreeSet<&str> = ids.iter().copied().collect();
+    assert!(
+        !ids.is_empty() && unique.len() == ids.len(),
+        "duplicate ids"
+    );
     assert!(!html.contains("src=\"http"), "no external resources");
     assert!(html.contains("simulated"));
     assert!(html.contains("Reading."));
@@ -1354,7 +1367,7 @@ fn long_run_streams_every_sample() {
     );
     let out = dir.path().join("out");
     let text = stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
-    assert!(text.contains("wrote 3 files"), "{text}");
+    assert!(text.contains("wrote 7 files"), "{text}");
     let csv = std::fs::read_to_string(out.join("a.csv")).unwrap();
     // Samples k = 0..=60000 plus the header.
     assert_eq!(csv.lines().count(), 60_002);
