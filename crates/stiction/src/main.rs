@@ -49,7 +49,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Simulate every structure: DIR/<structure>.csv, DIR/metrics.json, DIR/<scenario>.svg.
+    /// Simulate every structure: DIR/<structure>.csv, DIR/metrics.json, DIR/<scenario>.svg and
+    /// the loop and friction figures (DIR/<scenario>.poles.svg, ...).
     #[command(
         after_help = "Example:\n  stiction simulate scenarios/reversal.toml --out out/reversal"
     )]
@@ -65,7 +66,7 @@ enum Command {
         force: bool,
     },
     /// Run scenarios (default: the built-in study) and write DIR/report.html, DIR/metrics.json
-    /// and one SVG per scenario.
+    /// and five SVG figures per scenario.
     #[command(
         after_help = "Examples:\n  stiction compare --out out\n  stiction compare scenarios/load-step.toml --out out/load"
     )]
