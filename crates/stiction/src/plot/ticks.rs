@@ -62,18 +62,26 @@ impl Axis {
     pub fn linear(lo: f64, hi: f64, count: usize, snap: bool) -> Axis {
         let (lo, hi) = sane(lo, hi);
         let s = step(hi - lo, count);
+        // k steps, divided by the exact integer 1/s below 1 so that 0.4996 reads 0.4996.
+        let at = |k: f64| {
+            if s < 1.0 {
+                k / (1.0 / s).round()
+            } else {
+                k * s
+            }
+        };
         let (lo, hi) = if snap {
-            ((lo / s + 1e-9).floor() * s, (hi / s - 1e-9).ceil() * s)
+            (at((lo / s + 1e-9).floor()), at((hi / s - 1e-9).ceil()))
         } else {
             (lo, hi)
         };
         let first = (lo / s - 1e-9).ceil() as i64;
         let last = (hi / s + 1e-9).floor() as i64;
-        let ticks: Vec<f64> = (first..=last).map(|k| k as f64 * s).collect();
+        let ticks: Vec<f64> = (first..=last).map(|k| at(k as f64)).collect();
         // A narrow range far from zero: the labels count from a round offset near the middle.
         let span = hi - lo;
         let big = lo.abs().max(hi.abs());
-        let offset = if span < 1e-3 * big {
+        let offset = if span < 1e-2 * big {
             // A round number near the middle, at the next power of ten above the span (divided
             // by an exact power of ten, so that it prints as it reads).
             let e = span.log10().floor() as i32 + 1;
@@ -296,6 +304,7 @@ mod tests {
             (12.0, 480.0),
             (0.0, 3.0),
             (-4.2e5, 1.3e6),
+            (0.4996, 0.5002),
         ] {
             let a = Axis::linear(lo, hi, 5, true);
             assert!(a.lo <= lo && a.hi >= hi, "{lo} {hi}: {a:?}");
