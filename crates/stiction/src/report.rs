@@ -656,7 +656,7 @@ mod tests {
     #[test]
     fn the_report_marks_the_best_realizable_values_and_transposes_all_metrics() {
         let sr = study_of(STEP);
-        let html = html(std::slice::from_ref(&sr), &[String::new()]);
+        let html = html(std::slice::from_ref(&sr), &[Vec::new()]);
         // The IAE column: the best realizable structure's value is marked, B/ideal's never.
         let best = sr
             .structures
