@@ -533,3 +533,70 @@ mod sig3_tests {
         }
     }
 }
+
+/// The design table of a scenario, as `stiction design` prints it and the report shows it: gains
+/// in the file's units (`values` from [`stiction_workbench::export::design_json`], one per design),
+/// the filters, the largest `|z|` (5 decimals: its distance from 1 is what matters), the least
+/// damping, the noise gain, the low-frequency stiffness, accepted.
+pub fn design_table(
+    sc: &stiction_workbench::Scenario,
+    designs: &[&Design],
+    values: &[serde_json::Value],
+) -> (Vec<String>, Vec<Vec<String>>) {
+    let rows = sc
+        .structures
+        .iter()
+        .zip(designs.iter().zip(values))
+        .map(|(st, (d, v))| {
+            let g = |k: &str| v.get(k).and_then(|x| x.as_f64());
+            vec![
+                st.name.clone(),
+                cell(g("te")),
+                cell(g("ti")),
+                cell(g("kw")),
+                cell(g("km")),
+                cell(g("ka")),
+                cell(g("ts")),
+                filters(d),
+                format!("{:.5}", d.check.max_pole_magnitude),
+                cell(Some(d.check.least_damping)),
+                cell(g("noise_gain")),
+                cell(g("stiffness_low_frequency")),
+                if d.forced {
+                    "explicit gains"
+                } else if d.check.accepted {
+                    "yes"
+                } else {
+                    "NO"
+                }
+                .into(),
+            ]
+        })
+        .collect();
+    // Per-unit headers stay as they are; an SI scenario names the unit of every gain.
+    let [ka, kw, ti, noise, stiffness] =
+        stiction_workbench::export::DesignUnits::of(&sc.units, sc.mode).labels();
+    let si = |name: &str, unit: &str| {
+        if sc.units.is_per_unit() {
+            name.to_string()
+        } else {
+            format!("{name} ({unit})")
+        }
+    };
+    let header = vec![
+        "structure".to_string(),
+        "Te (s)".into(),
+        format!("TI ({ti})"),
+        si("Kw", &kw),
+        "Km".into(),
+        si("Ka", &ka),
+        "TS (s)".into(),
+        "filter (s)".into(),
+        "max |z|".into(),
+        "damping".into(),
+        si("noise gain", &noise),
+        si("stiffness(0)", &stiffness),
+        "accepted".into(),
+    ];
+    (header, rows)
+}

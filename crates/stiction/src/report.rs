@@ -181,49 +181,6 @@ pub fn best_cells(
     out
 }
 
-/// Design rows: Te, TI, Kw, Km, Ka, TS, filters, largest |z|, accepted.
-pub fn design_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
-    sr.structures
-        .iter()
-        .map(|r| {
-            let d = &r.run.design;
-            let t = &d.tuning;
-            vec![
-                r.run.structure.clone(),
-                cell(Some(t.te)),
-                cell(Some(t.ti)),
-                cell(Some(t.kw)),
-                cell(Some(t.km)),
-                cell(t.ka),
-                cell(Some(t.ts)),
-                crate::output::filters(d),
-                format!("{:.4}", d.check.max_pole_magnitude),
-                if d.forced {
-                    "explicit gains".into()
-                } else if d.check.accepted {
-                    "yes".into()
-                } else {
-                    "no".into()
-                },
-            ]
-        })
-        .collect()
-}
-
-/// Design table header.
-pub const DESIGN_HEADER: [&str; 10] = [
-    "structure",
-    "Te (s)",
-    "TI (s)",
-    "Kw",
-    "Km",
-    "Ka",
-    "TS (s)",
-    "filter (s)",
-    "max |z|",
-    "accepted",
-];
-
 /// `true` for a structure that cannot be built on a drive: B with the measured (ideal)
 /// acceleration torque, the paper's design assumption. It is a reference, not a candidate.
 fn is_reference(r: &stiction_workbench::StructureResult) -> bool {
@@ -536,7 +493,17 @@ pub fn html(results: &[ScenarioResult], figures: &[Vec<crate::plot::Figure>]) ->
             let _ = writeln!(s, "<p>{}</p>", esc(&sc.description));
         }
         s.push_str("<h3>Design</h3>");
-        s.push_str(&html_table(&DESIGN_HEADER, &design_rows(sr)));
+        let designs: Vec<&stiction_design::Design> =
+            sr.structures.iter().map(|r| &r.run.design).collect();
+        let values: Vec<serde_json::Value> = sc
+            .structures
+            .iter()
+            .zip(&designs)
+            .map(|(st, d)| stiction_workbench::export::design_json(&st.name, d, &sc.units))
+            .collect();
+        let (h, rows) = crate::output::design_table(sc, &designs, &values);
+        let h: Vec<&str> = h.iter().map(String::as_str).collect();
+        s.push_str(&html_table(&h, &rows));
         let methods: Vec<Vec<String>> = sc
             .structures
             .iter()
@@ -687,6 +654,26 @@ mod tests {
         let first_row = &all[all.find("<tbody><tr>").unwrap()..];
         let first_row = &first_row[..first_row.find("</tr>").unwrap()];
         assert_eq!(first_row.matches("<td").count(), sr.structures.len());
+    }
+
+    #[test]
+    fn the_design_table_shows_damping_noise_gain_and_stiffness() {
+        let sr = study_of(STEP);
+        let html = html(std::slice::from_ref(&sr), &[Vec::new()]);
+        let design = &html[html.find("<h3>Design</h3>").unwrap()..];
+        let design = &design[..design.find("</table>").unwrap()];
+        for h in ["damping", "noise gain", "stiffness(0)", "max |z|"] {
+            assert!(design.contains(&format!("<th>{h}</th>")), "{h}");
+        }
+        let a = &sr.structures[0].run.design;
+        let an = stiction_design::analyze(a).unwrap();
+        let row = &design[design.find("<th>A</th>").unwrap()..];
+        let row = &row[..row.find("</tr>").unwrap()];
+        assert!(row.contains(&format!("<td>{}</td>", cell(Some(a.check.least_damping)))));
+        assert!(
+            row.contains(&format!("<td>{}</td>", cell(Some(an.noise_gain)))),
+            "{row}"
+        );
     }
 
     #[test]
