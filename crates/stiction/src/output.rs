@@ -505,35 +505,6 @@ pub fn study_table(results: &[ScenarioResult]) -> String {
     }
 }
 
-#[cfg(test)]
-mod sig3_tests {
-    use super::sig3;
-
-    #[test]
-    fn three_significant_digits_in_one_rule() {
-        for (x, want) in [
-            (0.0, "0"),
-            (56.0, "56"),
-            (0.044, "0.0440"),
-            (0.0123456, "0.0123"),
-            (0.123456, "0.123"),
-            (1.23456, "1.23"),
-            (12.3456, "12.3"),
-            (123.456, "123"),
-            (1234.56, "1.23e3"),
-            (999.6, "1.00e3"),
-            (9.996, "10.0"),
-            (0.09996, "0.100"),
-            (-0.5, "-0.500"),
-            (0.0012345, "1.23e-3"),
-            (12345.6, "1.23e4"),
-            (0.09999689416376312, "0.100"),
-        ] {
-            assert_eq!(sig3(x), want, "{x}");
-        }
-    }
-}
-
 /// The design table of a scenario, as `stiction design` prints it and the report shows it: gains
 /// in the file's units (`values` from [`stiction_workbench::export::design_json`], one per design),
 /// the filters, the largest `|z|` (5 decimals: its distance from 1 is what matters), the least
@@ -599,4 +570,33 @@ pub fn design_table(
         "accepted".into(),
     ];
     (header, rows)
+}
+
+#[cfg(test)]
+mod sig3_tests {
+    use super::sig3;
+
+    #[test]
+    fn three_significant_digits_in_one_rule() {
+        for (x, want) in [
+            (0.0, "0"),
+            (56.0, "56"),
+            (0.044, "0.0440"),
+            (0.0123456, "0.0123"),
+            (0.123456, "0.123"),
+            (1.23456, "1.23"),
+            (12.3456, "12.3"),
+            (123.456, "123"),
+            (1234.56, "1.23e3"),
+            (999.6, "1.00e3"),
+            (9.996, "10.0"),
+            (0.09996, "0.100"),
+            (-0.5, "-0.500"),
+            (0.0012345, "1.23e-3"),
+            (12345.6, "1.23e4"),
+            (0.09999689416376312, "0.100"),
+        ] {
+            assert_eq!(sig3(x), want, "{x}");
+        }
+    }
 }
