@@ -19,7 +19,7 @@
 //! that pass the damping rule but not the budget end in [`DesignError::NoiseBudget`].
 
 use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
-use crate::error::DesignError;
+use crate::error::{DefaultSearch, DesignError};
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
 use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
 use crate::tuning::{ControllerForm, coefficients, sum_of_small_time_constants};
@@ -103,6 +103,8 @@ struct Judge<'a> {
     limit: Option<Limit>,
     least_noise: f64,
     over_budget: bool,
+    /// The best least damping of a stable candidate loop so far.
+    best_damping: Option<f64>,
 }
 
 impl<'a> Judge<'a> {
@@ -119,6 +121,7 @@ impl<'a> Judge<'a> {
             limit,
             least_noise: f64::INFINITY,
             over_budget: false,
+            best_damping: None,
         }
     }
 
@@ -137,7 +140,14 @@ impl<'a> Judge<'a> {
             Err(e) => return Err(e),
         };
         let lp = candidate_loop(req, req.structure, &tuning, filters)?;
-        if !LoopCheck::of(&lp, self.damping)?.accepted {
+        let check = LoopCheck::of(&lp, self.damping)?;
+        if check.max_pole_magnitude < 1.0 {
+            self.best_damping = Some(
+                self.best_damping
+                    .map_or(check.least_damping, |b| b.max(check.least_damping)),
+            );
+        }
+        if !check.accepted {
             return Ok(None);
         }
         if let Some(limit) = self.limit {
@@ -151,9 +161,15 @@ impl<'a> Judge<'a> {
         Ok(Some(tuning))
     }
 
-    /// The error of a search that found nothing: over the budget if that is what refused the
-    /// candidates that passed the damping rule, else no admissible default of `field`.
-    fn nothing_found(&self, field: &'static str) -> DesignError {
+    /// The error of a search over `searched` (first and last value of `field`) that found
+    /// nothing: over the budget if that is what refused the candidates that passed the damping
+    /// rule, else no admissible default of `field`, with what the search saw.
+    fn nothing_found(
+        &self,
+        field: &'static str,
+        searched: (f64, f64),
+        given: Option<(&'static str, f64)>,
+    ) -> DesignError {
         match self.limit {
             Some(limit) if self.over_budget => DesignError::NoiseBudget {
                 structure: self.req.structure.name(),
@@ -163,6 +179,13 @@ impl<'a> Judge<'a> {
             _ => DesignError::NoAdmissibleDefault {
                 field,
                 structure: self.req.structure.name(),
+                search: Box::new(DefaultSearch {
+                    searched,
+                    given,
+                    damping: self.damping,
+                    best_damping: self.best_damping,
+                    noise_ratio: None,
+                }),
             },
         }
     }
@@ -251,6 +274,7 @@ fn observer_default(
     let req = judge.req;
     let t = req.drive.sample_time;
     let ideal = Structure::AccelerationFeedback(EstimatorKind::Ideal);
+    let mut least_ratio: Option<f64> = None;
     for n in 1..=MAX_FILTER_MULTIPLE_B {
         let f = with_filter(req.structure, Some(n as f64 * t));
         let candidate = match fixed {
@@ -274,11 +298,24 @@ fn observer_default(
         if own <= OBSERVER_NOISE_RATIO * reference {
             return Ok((f, free));
         }
+        let ratio = own / reference;
+        least_ratio = Some(least_ratio.map_or(ratio, |r| r.min(ratio)));
     }
-    Err(DesignError::NoAdmissibleDefault {
-        field: "teo",
-        structure: req.structure.name(),
-    })
+    let searched = (t, MAX_FILTER_MULTIPLE_B as f64 * t);
+    let mut e = judge.nothing_found("teo", searched, fixed.and_then(given));
+    if let DesignError::NoAdmissibleDefault { search, .. } = &mut e {
+        search.noise_ratio = least_ratio;
+    }
+    Err(e)
+}
+
+/// A free parameter of B as the design input it was given as (`("km", 2.5)`).
+fn given(free: FreeParameter) -> Option<(&'static str, f64)> {
+    match free {
+        FreeParameter::Te(te) => Some(("te", te)),
+        FreeParameter::Km(km) => Some(("km", km)),
+        FreeParameter::None => None,
+    }
 }
 
 fn low_frequency_stiffness(t: &Tuning) -> f64 {
@@ -356,7 +393,7 @@ pub fn resolve(
                 // The user's gains are analysed (and flagged) anyway; fall back to the slowest.
                 return Ok((with_filter(s, Some(n_max as f64 * t)), free));
             }
-            Err(judge.nothing_found(filter_field))
+            Err(judge.nothing_found(filter_field, (t, n_max as f64 * t), given(free)))
         }
         // Km alone: largest admissible.
         (hf, v, None) if !hf || v.is_some() => {
@@ -367,8 +404,9 @@ pub fn resolve(
                     best = Some(km);
                 }
             }
-            best.map(|km| (f, FreeParameter::Km(km)))
-                .ok_or_else(|| judge.nothing_found("km"))
+            best.map(|km| (f, FreeParameter::Km(km))).ok_or_else(|| {
+                judge.nothing_found("km", (KM_STEP, KM_MAX), v.map(|v| (filter_field, v)))
+            })
         }
         // Both: largest low-frequency stiffness.
         (_, _, None) => {
@@ -385,7 +423,7 @@ pub fn resolve(
                 }
             }
             best.map(|(_, f, km)| (f, FreeParameter::Km(km)))
-                .ok_or_else(|| judge.nothing_found("km"))
+                .ok_or_else(|| judge.nothing_found("km", (KM_STEP, KM_MAX), None))
         }
     }
 }

@@ -79,12 +79,18 @@ pub enum DesignError {
         pole_magnitude: f64,
     },
     /// No default could be found on the search grid that satisfies the acceptance rule.
-    #[error("no admissible `{field}` on the default search grid for {structure}")]
+    #[error(
+        "no admissible `{field}` on the default search grid {} to {} for {structure} (damping \
+         demanded {})",
+        Shown(.search.searched.0, None), Shown(.search.searched.1, None), .search.damping
+    )]
     NoAdmissibleDefault {
         /// The parameter that has no admissible default.
         field: &'static str,
         /// Structure name.
         structure: String,
+        /// What the search saw.
+        search: Box<DefaultSearch>,
     },
     /// Candidates of the default search pass the damping rule, but none meets the torque-noise
     /// budget.
@@ -132,6 +138,23 @@ pub enum DesignError {
     /// A numerical step failed (singular matrix, ...).
     #[error("numerical failure: {0}")]
     Numerical(&'static str),
+}
+
+/// What a default search that found nothing saw (see [`DesignError::NoAdmissibleDefault`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DefaultSearch {
+    /// The first and last value of the field searched (filter constants in s, `Km` plain).
+    pub searched: (f64, f64),
+    /// The other design input as given (`("km", 2.5)`, `("te", 0.004)`), if one was.
+    pub given: Option<(&'static str, f64)>,
+    /// The damping every significant pole of a candidate's loop had to reach:
+    /// `max(DEFAULT_TARGET_DAMPING, min_damping)`.
+    pub damping: f64,
+    /// The best least damping among the candidates whose loop is stable (`None`: none is).
+    pub best_damping: Option<f64>,
+    /// The observer's `Teo`: the least ratio of its noise gain to the ideal estimator's among the
+    /// candidates damped enough (`None`: none was damped enough, or another field).
+    pub noise_ratio: Option<f64>,
 }
 
 /// A number in a message: as is (or with `decimals`) when moderate, in exponent form to 6

@@ -185,7 +185,8 @@ pub struct Design {
     pub request: DesignRequest,
     /// Damping ratios used.
     pub optimum: DampingOptimum,
-    /// `Te, TI, Kw, Km, Ka, TS` (Table I, or the explicit gains with `te`/`ts` of the rule).
+    /// `Te, TI, Kw, Km, Ka, TS` (Table I; for explicit gains the gains, `ts` of the rule and the
+    /// `te` they give, see [`Design::te`]).
     pub tuning: Tuning,
     /// Filter constants used.
     pub filters: Filters,
@@ -225,6 +226,13 @@ impl Design {
     /// `true` when the exact loop passed the acceptance rule.
     pub fn accepted(&self) -> bool {
         self.check.accepted
+    }
+
+    /// The loop's equivalent time constant `Te`, the `s` coefficient of its normalized
+    /// polynomial `A(s) = 1 + Te s + ...`: Table I's for a designed structure, the one the gains
+    /// give for explicit gains; `None` for explicit gains of the p form (no such polynomial).
+    pub fn te(&self) -> Option<f64> {
+        (!(self.forced && self.polynomial.is_empty())).then_some(self.tuning.te)
     }
 }
 
@@ -383,16 +391,23 @@ pub fn tune(
     let cascade = coefficients.cascade::<f64>()?;
     // Eqs. (5)-(6) hold for the i-p and pi forms alike (the proportional path moves zeros, not
     // poles); the p form has no integral and no damping-optimum equivalent: empty polynomials.
+    let mut tuning = tuning;
     let (polynomial, target) = match form.form {
         SpeedControllerForm::P => (Vec::new(), Vec::new()),
-        _ => (
-            normalized(&characteristic_polynomial(
+        _ => {
+            let polynomial = normalized(&characteristic_polynomial(
                 &tuning,
                 req.drive.tm,
                 req.drive.tb,
-            )),
-            optimum.polynomial(tuning.te, order),
-        ),
+            ));
+            // Explicit gains have the Te of their own polynomial, not the rule's: the target is
+            // the damping optimum with that Te, so the two differ only where the damping does.
+            if forced && let Some(&a1) = polynomial.get(1).filter(|a| a.is_finite() && **a > 0.0) {
+                tuning.te = a1;
+            }
+            let target = optimum.polynomial(tuning.te, order);
+            (polynomial, target)
+        }
     };
     let check = closed_loop::check(&req.drive, req.mode, &cascade, min_damping)?;
     Ok(Design {

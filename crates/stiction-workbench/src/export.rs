@@ -196,7 +196,7 @@ pub fn design_json(name: &str, d: &Design, units: &Units) -> Value {
     let mut v = json!({
         "name": name,
         "structure": d.request.structure.name(),
-        "te": t.te,
+        "te": opt(d.te()),
         "ti": t.ti * k.ti,
         "kw": t.kw * k.kw,
         "ka": opt(t.ka.map(|ka| ka * k.ka)),

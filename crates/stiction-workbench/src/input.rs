@@ -23,8 +23,11 @@ use crate::scenario::{Scenario, StructureSpec};
 use crate::units::{RotaryPosition, RotarySpeed, UnitSystem, Units};
 
 mod compensation;
+mod diagnose;
 mod experiment;
 mod plausible;
+
+use diagnose::Doc;
 
 pub use experiment::{controller_request, experiment_schema, load_experiment};
 
@@ -65,8 +68,18 @@ struct RawScenario {
     /// A drive model file (`stiction identify` writes one), relative to this file: its
     /// `[units]`, `[drive]`, `[friction]` and `[load]` apply where this file does not give them.
     model: Option<String>,
-    #[serde(default, rename = "structure")]
-    structures: Vec<RawStructure>,
+    /// The structures to compare; absent: every structure of MODEL.md (A, B with each of the
+    /// five estimators, C). An empty list is refused: it would compare nothing.
+    #[serde(rename = "structure")]
+    #[schemars(length(min = 1))]
+    structures: Option<Vec<RawStructure>>,
+}
+
+impl RawScenario {
+    /// The listed structures (none when the key is absent).
+    fn listed(&self) -> &[RawStructure] {
+        self.structures.as_deref().unwrap_or_default()
+    }
 }
 
 /// A drive model file: the `[units]`, `[drive]`, `[friction]` and `[load]` tables of a scenario
@@ -323,8 +336,18 @@ fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
-/// The candidate closest to `word` (ties: first), if reasonably close.
+/// The candidate closest to `word` (ties: first), if reasonably close. A word that begins a
+/// candidate is taken as that name cut short (`limit_cycle_amp` -> `limit_cycle_amplitude`, not
+/// the nearer `limit_cycle`): the shortest such candidate wins.
 pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    if word.chars().count() >= 3
+        && let Some(c) = candidates
+            .iter()
+            .filter(|c| c.len() > word.len() && c.starts_with(word))
+            .min_by_key(|c| c.len())
+    {
+        return Some(c);
+    }
     candidates
         .iter()
         .map(|c| (edit_distance(word, c), *c))
@@ -343,8 +366,9 @@ fn line_col(src: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Turns serde/TOML errors into one line: position, the message, and a suggestion for unknown keys.
-fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
+/// Turns a TOML error into one line: the file, the position, and the message in the file's terms
+/// (the key, what it takes, what was given; for an unknown key the nearest valid one).
+fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error, doc: Doc) -> String {
     let pos = e
         .span()
         .map(|s| {
@@ -352,38 +376,16 @@ fn describe_toml_error(path: &str, src: &str, e: &toml::de::Error) -> String {
             format!(" at line {l}, column {c}")
         })
         .unwrap_or_default();
-    describe(path, &pos, e.message())
+    format!("{path}{pos}: {}", diagnose::toml_message(src, e, doc))
 }
 
-/// Turns serde/JSON errors into one line, as [`describe_toml_error`].
-fn describe_json_error(path: &str, e: &serde_json::Error) -> String {
+/// Turns a JSON error into one line, as [`describe_toml_error`].
+fn describe_json_error(path: &str, src: &str, e: &serde_json::Error) -> String {
     let pos = format!(" at line {}, column {}", e.line(), e.column());
-    // serde_json appends its own position; the position is given once, in front.
-    let msg = e.to_string();
-    let msg = match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg,
-    };
-    describe(path, &pos, &msg)
-}
-
-fn describe(path: &str, pos: &str, msg: &str) -> String {
-    let msg = msg.trim().to_string();
-    let mut text = format!("{path}{pos}: {msg}");
-    if let Some((key, rest)) = msg
-        .strip_prefix("unknown field `")
-        .and_then(|r| r.find('`').map(|e| (&r[..e], &r[e..])))
-    {
-        let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
-        text = match nearest(key, &expected) {
-            Some(s) => format!("{path}{pos}: unknown key `{key}`; did you mean `{s}`?"),
-            None => format!(
-                "{path}{pos}: unknown key `{key}`; valid keys here: {}",
-                expected.join(", ")
-            ),
-        };
-    }
-    text
+    format!(
+        "{path}{pos}: {}",
+        diagnose::json_message(src, e, Doc::Scenario)
+    )
 }
 
 fn choose<'a>(field: &str, value: &str, options: &[&'a str]) -> Result<&'a str, InputError> {
@@ -917,11 +919,10 @@ fn parse_collecting(
     sources: &mut Vec<PathBuf>,
 ) -> Result<Scenario, InputError> {
     let raw: RawScenario = match format {
-        Format::Toml => {
-            toml::from_str(src).map_err(|e| bad(describe_toml_error(path_label, src, &e)))?
-        }
+        Format::Toml => toml::from_str(src)
+            .map_err(|e| bad(describe_toml_error(path_label, src, &e, Doc::Scenario)))?,
         Format::Json => {
-            serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, &e)))?
+            serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, src, &e)))?
         }
     };
     let mut raw = raw;
@@ -946,7 +947,7 @@ fn parse_collecting(
 fn read_model(path: &Path) -> Result<RawModel, InputError> {
     let label = path.display().to_string();
     let src = read_capped(path).map_err(|e| bad(format!("cannot read model file {label}: {e}")))?;
-    toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e)))
+    toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e, Doc::Scenario)))
 }
 
 /// Reads and validates a drive model file (as [`parse_model`]).
@@ -960,7 +961,8 @@ pub fn load_model(path: &Path) -> Result<crate::model::DriveModel, InputError> {
 /// reference, validated as every scenario is (keys, constraints, plausibility ranges), so a model
 /// that loads here also loads as the drive of a scenario.
 pub fn parse_model(label: &str, src: &str) -> Result<crate::model::DriveModel, InputError> {
-    let m: RawModel = toml::from_str(src).map_err(|e| bad(describe_toml_error(label, src, &e)))?;
+    let m: RawModel =
+        toml::from_str(src).map_err(|e| bad(describe_toml_error(label, src, &e, Doc::Scenario)))?;
     let raw = RawScenario {
         name: m.name.clone().unwrap_or_else(|| "model".into()),
         duration: 1.0,
@@ -1105,7 +1107,14 @@ fn convert(
         tei,
         sample_time,
     };
-    let structures = if raw.structures.is_empty() {
+    if raw.structures.as_ref().is_some_and(Vec::is_empty) {
+        return Err(bad(
+            "structure is an empty list: it would compare no structure; list at least one \
+             [[structure]], or leave the key out to compare every structure of MODEL.md (A, B \
+             with each of the five estimators, C)",
+        ));
+    }
+    let structures = if raw.structures.is_none() {
         Structure::ALL
             .iter()
             .map(|&s| {
@@ -1120,7 +1129,7 @@ fn convert(
             })
             .collect()
     } else {
-        raw.structures
+        raw.listed()
             .iter()
             .enumerate()
             .map(|(i, s)| {
@@ -1533,6 +1542,39 @@ fn friction(f: Option<&RawFriction>, tm: f64, u: &Units) -> Result<FrictionModel
     let ms = torque(f.static_, 0.1);
     let mc = torque(f.coulomb, 0.07);
     let kv = per_speed(f.viscous, 0.01);
+    // One of the pair given and the other's default on the wrong side of it: say so, rather
+    // than report a `static` the file does not contain.
+    if allowed.contains(&"static") {
+        let unit = if u.is_per_unit() {
+            "p.u."
+        } else {
+            u.torque_unit()
+        };
+        let file = |v: f64| num(v * u.torque_out());
+        match (f.static_, f.coulomb) {
+            (None, Some(c)) if mc > ms => {
+                return Err(bad(format!(
+                    "friction.coulomb = {} is above the breakaway torque friction.static, which \
+                     is not given: its default {} {unit} is below it (static must be >= \
+                     coulomb); give friction.static >= {}",
+                    num(c),
+                    file(ms),
+                    num(c)
+                )));
+            }
+            (Some(s), None) if ms < mc => {
+                return Err(bad(format!(
+                    "friction.static = {} is below the Coulomb torque friction.coulomb, which is \
+                     not given: its default {} {unit} is above it (static must be >= coulomb); \
+                     give friction.coulomb <= {}",
+                    num(s),
+                    file(mc),
+                    num(s)
+                )));
+            }
+            _ => {}
+        }
+    }
     let curve = Stribeck {
         breakaway: ms,
         coulomb: mc,

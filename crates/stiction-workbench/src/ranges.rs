@@ -215,6 +215,9 @@ pub const MAX_FILE_BYTES: u64 = 16 << 20;
 pub const MAX_TABLE_ROWS: usize = 1_000_000;
 /// The longest scenario or structure name (characters): it names files.
 pub const MAX_NAME_CHARS: usize = 64;
+/// The most sampling periods of a run, `duration / sample_time`: its trace (about 20 columns of
+/// f64 per sample) then takes about 160 MB.
+pub const MAX_SAMPLES: f64 = 1e6;
 
 /// Signal frequencies (Hz): at most the Nyquist frequency `1/(2T)` for what the controller samples
 /// (a reference, an injected signal), at most 10 times it for a load acting on the plant.

@@ -11,6 +11,7 @@
 
 use std::fmt;
 
+use stiction_design::error::DefaultSearch;
 use stiction_design::{
     Design, DesignError, DesignRequest, Drive, LoopMode, Structure, design as run_design, evaluate,
 };
@@ -23,7 +24,7 @@ use stiction_sim::{
 use crate::compensation::Compensation;
 use crate::message::{fixed, num};
 use crate::metrics::{self, Metrics, MetricsConfig};
-use crate::ranges::MAX_NAME_CHARS;
+use crate::ranges::{MAX_NAME_CHARS, MAX_SAMPLES};
 use crate::units::Units;
 
 /// One structure to design and simulate.
@@ -104,13 +105,15 @@ pub enum ScenarioError {
         /// Why.
         error: stiction_control::Error,
     },
-    /// Explicit gains whose exact discrete loop is unstable: `stiction design` may analyse them,
-    /// a simulation refuses them.
+    /// Explicit gains whose exact discrete loop is unstable: no analysis or simulation of them
+    /// means anything.
     Unstable {
         /// Structure name.
         structure: String,
         /// Largest `|z|` of the exact discrete loop (`>= 1`).
         max_pole_magnitude: f64,
+        /// The poles on or outside the unit circle, `(re, im)`.
+        unstable_poles: Vec<(f64, f64)>,
     },
     /// A run failed (non-finite state, too many events).
     Run {
@@ -183,8 +186,75 @@ fn design_error_text(e: &DesignError) -> String {
             num(*budget),
             num(*least_noise)
         ),
+        DesignError::NoAdmissibleDefault {
+            field,
+            structure,
+            search,
+        } => no_default_text(field, structure, search),
         other => other.to_string(),
     }
+}
+
+/// Why the default search of `field` found nothing, and what to give instead.
+fn no_default_text(field: &str, structure: &str, search: &DefaultSearch) -> String {
+    use stiction_design::defaults::{DEFAULT_TARGET_DAMPING, OBSERVER_NOISE_RATIO};
+    let DefaultSearch {
+        searched,
+        given,
+        damping,
+        best_damping,
+        noise_ratio,
+    } = *search;
+    // The file's key of a filter constant: `tf` for every structure's own filter.
+    let key = |f: &str| if f.starts_with("tf") { "tf" } else { f }.to_string();
+    let field = key(field);
+    let with = given
+        .map(|(k, v)| format!(" with `{}` = {}", key(k), num(v)))
+        .unwrap_or_default();
+    let unit = if field == "km" { "" } else { " s" };
+    let grid = format!(
+        "`{field}` = {} to {}{unit}",
+        num(searched.0),
+        num(searched.1)
+    );
+    let head = format!("no default `{field}` for {structure}{with}: of {grid}");
+    if let Some(r) = noise_ratio {
+        return format!(
+            "{head}, every one damped enough gives an observer noise gain at least {} times the \
+             ideal estimator's (the default allows {}); give `teo` (it moves no pole of the loop, \
+             only its noise), or a smaller `km`",
+            fixed(r, 2),
+            num(OBSERVER_NOISE_RATIO)
+        );
+    }
+    let raised = damping > DEFAULT_TARGET_DAMPING;
+    let demanded = if raised {
+        format!("the damping {} demanded by `min_damping`", num(damping))
+    } else {
+        format!("the damping {} of the default rule", num(damping))
+    };
+    let found = match best_damping {
+        Some(b) => format!("none reaches {demanded} (the best reaches {})", fixed(b, 3)),
+        None => "none gives a stable loop".into(),
+    };
+    let mut fixes = Vec::new();
+    if raised {
+        fixes.push(match best_damping {
+            Some(b) if b > 0.0 => format!("lower `min_damping` to at most {}", fixed(b, 3)),
+            _ => "lower `min_damping`".into(),
+        });
+    }
+    let filtered = structure.contains("filtered") || structure.contains("double-derivative");
+    fixes.push(match given {
+        Some(("km", _)) => "give a smaller `km` (or a `te`)".into(),
+        Some(("te", _)) => "give a larger `te` (or a `km`)".into(),
+        Some((f, _)) => format!("give another `{}`, or a `km`", key(f)),
+        None if field == "tf" && !filtered => "give `tf`".into(),
+        None if filtered => "give `tf` and `km` (or `te`)".into(),
+        None if field == "km" => "give `km` (or `te`)".into(),
+        None => format!("give `{field}` and `km` (or `te`)"),
+    });
+    format!("{head}, {found}; {}", fixes.join(", or "))
 }
 
 impl fmt::Display for ScenarioError {
@@ -208,13 +278,29 @@ impl fmt::Display for ScenarioError {
             ScenarioError::Unstable {
                 structure,
                 max_pole_magnitude,
-            } => write!(
-                f,
-                "structure \"{structure}\": the explicit gains give an unstable exact discrete \
-                 loop (largest |z| = {} >= 1); refusing to simulate it (`stiction design` shows \
-                 the poles)",
-                fixed(*max_pole_magnitude, 6)
-            ),
+                unstable_poles,
+            } => {
+                let poles: Vec<String> = unstable_poles
+                    .iter()
+                    .map(|&(re, im)| match im {
+                        0.0 => fixed(re, 5),
+                        _ => format!(
+                            "{}{}{}j",
+                            fixed(re, 5),
+                            if im < 0.0 { "-" } else { "+" },
+                            fixed(im.abs(), 5)
+                        ),
+                    })
+                    .collect();
+                write!(
+                    f,
+                    "structure \"{structure}\": the explicit gains give an unstable exact \
+                     discrete loop (largest |z| = {} >= 1; poles on or outside the unit circle: \
+                     {}); change the gains (ti, kw, ka, km) until every |z| < 1",
+                    fixed(*max_pole_magnitude, 6),
+                    poles.join(", ")
+                )
+            }
             ScenarioError::Run { structure, error } => {
                 write!(
                     f,
@@ -434,14 +520,28 @@ impl Scenario {
         positive("drive.tm (used for design)", self.design_tm)?;
         // The trace holds ~20 columns per sample: 1e6 samples are ~160 MB.
         let t = self.engine.sample_time;
-        if self.duration / t > 1e6 || self.duration < 2.0 * t {
+        let samples = self.duration / t;
+        if samples > MAX_SAMPLES {
+            return Err(ScenarioError::Invalid {
+                field: "duration".into(),
+                constraint: format!(
+                    "at most {} samples of drive.sample_time = {} s (their trace is about 160 \
+                     MB): at this sampling time the longest duration is {} s; shorten the \
+                     duration or lengthen the sampling time",
+                    num(MAX_SAMPLES),
+                    num(t),
+                    num(MAX_SAMPLES * t)
+                ),
+                value: format!("{} s, {} samples", num(self.duration), num(samples.ceil())),
+            });
+        }
+        if self.duration < 2.0 * t {
             return Err(ScenarioError::invalid(
                 "duration",
                 format!(
-                    "in [2 T, 1e6 T] = [{}, {}] s with T = drive.sample_time (at least two \
-                     samples; at most 1e6, whose trace is about 160 MB)",
-                    num(2.0 * t),
-                    num(1e6 * t)
+                    "at least two samples of drive.sample_time = {} s, i.e. >= {} s",
+                    num(t),
+                    num(2.0 * t)
                 ),
                 self.duration,
             ));
@@ -528,8 +628,8 @@ impl Scenario {
 
     /// Designs structure `i` and checks everything its run needs, so that a run can only fail by
     /// diverging: the design ([`Scenario::design`]), explicit gains that give an unstable exact
-    /// loop ([`ScenarioError::Unstable`]: `stiction design` analyses them, a simulation refuses
-    /// them) and the controller's coefficients. Every error is an input error.
+    /// loop ([`ScenarioError::Unstable`]) and the controller's coefficients. Every error is an
+    /// input error.
     pub fn prepare(&self, i: usize) -> Result<Design, ScenarioError> {
         let design = self.design(i)?;
         let structure = || self.structures[i].name.clone();
@@ -537,6 +637,13 @@ impl Scenario {
             return Err(ScenarioError::Unstable {
                 structure: structure(),
                 max_pole_magnitude: design.check.max_pole_magnitude,
+                unstable_poles: design
+                    .check
+                    .poles
+                    .iter()
+                    .filter(|p| p.norm() >= 1.0)
+                    .map(|p| (p.re, p.im))
+                    .collect(),
             });
         }
         design

@@ -187,9 +187,11 @@ fn print(s: &str) -> Result<(), Failure> {
 fn design(file: &Path, json: bool) -> Result<(), Failure> {
     let sc = input::load(file)?;
     let mut designs = Vec::new();
+    // The checks of a run (an unstable loop of explicit gains is refused): a design shown is
+    // one `simulate` runs.
     for i in 0..sc.structures.len() {
         designs.push(
-            sc.design(i)
+            sc.prepare(i)
                 .map_err(|e| Failure::Input(format!("{}: {e}", file.display())))?,
         );
     }

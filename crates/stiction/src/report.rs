@@ -131,7 +131,7 @@ pub fn design_rows(sr: &ScenarioResult) -> Vec<Vec<String>> {
             let t = &d.tuning;
             vec![
                 r.run.structure.clone(),
-                cell(Some(t.te)),
+                cell(d.te()),
                 cell(Some(t.ti)),
                 cell(Some(t.kw)),
                 cell(Some(t.km)),

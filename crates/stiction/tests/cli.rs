@@ -471,11 +471,6 @@ fn position_move_stays_within_rated_speed_and_torque() {
 // ---- bad input: one test per class; message, exit code 2, and --out absent ----
 
 fn assert_bad(file_text: &str, expect: &[&str]) {
-    assert_bad_design(file_text, expect, 2);
-}
-
-/// As [`assert_bad`], with the exit code expected of `design` (0 where analysing is valid).
-fn assert_bad_design(file_text: &str, expect: &[&str], design_code: i32) {
     let tmp = tempfile::tempdir().unwrap();
     let f = write(tmp.path(), "bad.toml", file_text);
     for cmd in ["simulate", "compare"] {
@@ -492,6 +487,7 @@ fn assert_bad_design(file_text: &str, expect: &[&str], design_code: i32) {
         for e in expect {
             assert!(err.contains(e), "{cmd}: expected `{e}` in: {err}");
         }
+        assert!(o.stdout.is_empty(), "{cmd}: no partial output");
         assert!(!out.exists(), "--out must stay absent");
         // no temporary directory left behind either
         let left: Vec<_> = std::fs::read_dir(tmp.path())
@@ -503,7 +499,8 @@ fn assert_bad_design(file_text: &str, expect: &[&str], design_code: i32) {
     }
     // `design` reports the same input errors with exit code 2.
     let o = bin().arg("design").arg(&f).output().unwrap();
-    assert_eq!(o.status.code(), Some(design_code));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty(), "design: no partial output");
 }
 
 const GOOD: &str = r#"
@@ -555,6 +552,31 @@ fn unknown_key_suggests_the_nearest() {
     assert_bad(
         &GOOD.replace("amplitude = 0.001", "amplitud = 0.001"),
         &["unknown key `amplitud`", "did you mean `amplitude`?"],
+    );
+}
+
+/// The messages of the workbench's input tests reach the command line: exit 2, nothing on
+/// stdout, nothing written.
+#[test]
+fn wrong_types_and_malformed_numbers_exit_2() {
+    assert_bad(
+        &GOOD.replace("tm = 0.1", "tm = 0.1\nsample_time = \"2ms\""),
+        &["drive.sample_time must be a number in s, got the string \"2ms\"; write 0.002 for 2ms"],
+    );
+    assert_bad(
+        &GOOD.replace("tm = 0.1", "tm = 0.1.2"),
+        &["drive.tm = 0.1.2 is not a number"],
+    );
+    assert_bad(
+        &format!("{GOOD}[friction]\ncoulomb = 0.2\n"),
+        &["friction.static, which is not given: its default 0.1 p.u. is below it"],
+    );
+    assert_bad(
+        &GOOD.replace("duration = 0.2", "duration = 2000"),
+        &[
+            "at this sampling time the longest duration is 1000 s",
+            "got 2000 s, 2e6 samples",
+        ],
     );
 }
 
@@ -688,11 +710,71 @@ fn unstable_explicit_gains_are_refused() {
         "kind = \"standard\"",
         "kind = \"standard\"\nti = 1e-5\nkw = 33.0\nka = 60.0",
     );
-    assert_bad_design(&text, &["unstable exact discrete loop", "|z|"], 0);
-    // `design` shows it (exit 0): the analysis of a given tuning is a valid question.
+    let expect = [
+        "structure \"A\": the explicit gains give an unstable exact discrete loop (largest |z| = ",
+        "poles on or outside the unit circle: ",
+    ];
+    // `design` refuses it as `simulate` does (exit 2, nothing on stdout): no figure of an
+    // unstable loop means anything.
+    assert_bad(&text, &expect);
     let tmp = tempfile::tempdir().unwrap();
     let f = write(tmp.path(), "u.toml", &text);
-    assert!(stdout_ok(bin().arg("design").arg(&f)).contains("NO"));
+    for json in [false, true] {
+        let mut cmd = bin();
+        cmd.arg("design").arg(&f);
+        if json {
+            cmd.arg("--json");
+        }
+        let o = cmd.output().unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            o.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        for e in expect {
+            assert!(err.contains(e), "{err}");
+        }
+    }
+}
+
+/// Explicit gains: `Te` is the one the gains give (`TB/Ka` in position mode, the `s` coefficient of
+/// the loop's polynomial), not the design rule's; none for the p form.
+#[test]
+fn design_shows_the_te_of_explicit_gains() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write(
+        tmp.path(),
+        "g.toml",
+        "name = \"g\"\nduration = 0.1\n[reference]\namplitude = 0.001\n[[structure]]\nname = \"G\"\n\
+         kind = \"standard\"\nti = 0.01\nkw = 10\nka = 40\n[[structure]]\nname = \"P\"\n\
+         kind = \"standard\"\nspeed_controller = \"p\"\nkw = 6\nka = 20\n",
+    );
+    let v: Value =
+        serde_json::from_str(&stdout_ok(bin().arg("design").arg(&f).arg("--json"))).unwrap();
+    let s = &v["structures"];
+    // TB = 1 s, Ka = 40: Te = TB/Ka = 0.025 s (the rule's would be 4 TS = 6 ms).
+    assert!(
+        (s[0]["te"].as_f64().unwrap() - 0.025).abs() < 1e-15,
+        "{}",
+        s[0]["te"]
+    );
+    assert!((s[0]["polynomial"][1].as_f64().unwrap() - 0.025).abs() < 1e-15);
+    assert!((s[0]["target"][1].as_f64().unwrap() - 0.025).abs() < 1e-15);
+    assert_eq!(s[1]["te"], Value::Null);
+    let text = stdout_ok(bin().arg("design").arg(&f));
+    let row = |name: &str| {
+        text.lines()
+            .find(|l| l.starts_with(name) && l.contains("1.50e-3"))
+            .unwrap_or_else(|| panic!("{text}"))
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(row("G "), "0.025");
+    assert_eq!(row("P "), "-");
 }
 
 #[test]

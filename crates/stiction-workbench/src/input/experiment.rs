@@ -7,7 +7,7 @@ use serde::Deserialize;
 use stiction_design::{DesignRequest, Drive, LoopMode, SpeedControllerForm};
 
 use super::{
-    InputError, RawStructure, bad, choose, describe_toml_error, not_for, read_capped, request,
+    Doc, InputError, RawStructure, bad, choose, describe_toml_error, not_for, read_capped, request,
     si_system, speed_filter, to_f64_check,
 };
 use crate::experiment::{
@@ -121,7 +121,7 @@ pub fn load_experiment(path: &Path) -> Result<Experiment, InputError> {
     let label = path.display().to_string();
     let src = read_capped(path).map_err(|e| bad(format!("cannot read {label}: {e}")))?;
     let raw: RawExperiment =
-        toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e)))?;
+        toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e, Doc::Other)))?;
     convert(&raw, path).map_err(|e| {
         if e.0.starts_with(&label) {
             e

@@ -384,7 +384,7 @@ pub(super) fn check(
     }
 
     // [[structure]]
-    for (i, (s, spec)) in raw.structures.iter().zip(&p.sc.structures).enumerate() {
+    for (i, (s, spec)) in raw.listed().iter().zip(&p.sc.structures).enumerate() {
         let k = |key: &str| format!("structure[{}].{key}", i + 1);
         let g = spec.request.output_gain.unwrap_or(1.0);
         for (key, v) in [("te", s.te), ("tf", s.tf), ("teo", s.teo)] {

@@ -207,3 +207,259 @@ fn an_overflowing_metric_is_a_failed_run() {
         Ok(_) => panic!("a non-finite metric reached the results"),
     }
 }
+
+fn refused_json(src: &str) -> String {
+    match stiction_workbench::parse_as(stiction_workbench::Format::Json, "f.json", src, None) {
+        Ok(_) => panic!("accepted:\n{src}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// A string where a number belongs: the key, the type, the unit, and how to write it; in TOML
+/// and in JSON, for time, torque and integer keys.
+#[test]
+fn a_string_for_a_number_names_the_key_the_type_and_the_unit() {
+    let e = refused(&format!("{STEP}[drive]\nsample_time = \"2ms\"\n"));
+    assert_eq!(
+        e,
+        "f at line 6, column 15: drive.sample_time must be a number in s, got the string \"2ms\"; \
+         write 0.002 for 2ms"
+    );
+    let e = refused_json(
+        r#"{"name": "x", "duration": 0.1, "reference": {"amplitude": 0.001},
+            "drive": {"sample_time": "2ms"}}"#,
+    );
+    assert!(e.starts_with("f.json at line 2, column"), "{e}");
+    assert!(
+        e.ends_with(
+            "drive.sample_time must be a number in s, got the string \"2ms\"; write 0.002 for 2ms"
+        ),
+        "{e}"
+    );
+    // The unit follows the file's units; a number in quotes is written without them.
+    let si = "[units]\nsystem = \"rotary\"\nspeed = \"rpm\"\n[drive]\ninertia = 1e-4\n\
+              rated_torque = 1.0\nrated_speed = 3000.0\n";
+    let e = refused(&format!("{STEP}{si}[friction]\ncoulomb = \"0.05 N m\"\n"));
+    assert!(
+        e.ends_with("friction.coulomb must be a number in N m, got the string \"0.05 N m\"; write 0.05 (the unit N m is implied)"),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[friction]\nviscous = \"0.01\"\n"));
+    assert!(
+        e.ends_with("friction.viscous must be a number in p.u. torque per p.u. speed, got the string \"0.01\"; write the number without quotes: 0.01"),
+        "{e}"
+    );
+    let e = refused(&format!(
+        "{STEP}{}tf = \"fast\"\n",
+        structure("C").replace("standard", "disturbance-observer")
+    ));
+    assert!(
+        e.ends_with("structure[1].tf must be a number in s, got the string \"fast\""),
+        "{e}"
+    );
+    // Other types: an integer, a boolean, a string, a table.
+    let e = refused(&format!("{STEP}[drive]\nnoise = 1e-6\nseed = -3\n"));
+    assert!(
+        e.ends_with("drive.seed must be a whole number >= 0 (no unit), got the integer -3"),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[drive]\ncomputation_delay = 1\n"));
+    assert!(
+        e.ends_with("drive.computation_delay must be true or false, got the integer 1"),
+        "{e}"
+    );
+    let e = refused(&format!(
+        "{STEP}[[structure]]\nname = 3\nkind = \"standard\"\n"
+    ));
+    assert!(
+        e.ends_with("structure[1].name must be a string in quotes, got the integer 3"),
+        "{e}"
+    );
+    let e = refused(&STEP.replace("duration = 0.1", "duration = 0.1\ndrive = 3"));
+    assert!(
+        e.ends_with("drive must be a table, got the integer 3"),
+        "{e}"
+    );
+    // A missing key names its table, an unknown one too.
+    let e = refused(&format!(
+        "{STEP}{}[[structure]]\nname = \"b\"\n",
+        structure("a")
+    ));
+    assert!(
+        e.ends_with("`structure[2]` lacks the required key `kind`"),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[drive]\nsampel_time = 0.001\n"));
+    assert!(
+        e.ends_with("unknown key `sampel_time` in `drive`; did you mean `sample_time`?"),
+        "{e}"
+    );
+    // Written without quotes: the parser's "string values must be quoted", said for a number.
+    let e = refused(&format!("{STEP}[drive]\ntei = 500us\n"));
+    assert!(
+        e.ends_with("drive.tei = 500us: drive.tei takes a number in s; write 5e-4 for 500us"),
+        "{e}"
+    );
+}
+
+/// A malformed number: what is wrong with it, in TOML and JSON (never "expected nothing").
+#[test]
+fn a_malformed_number_is_explained() {
+    let e = refused(&format!("{STEP}[drive]\ntm = 0.1.2\n"));
+    assert_eq!(
+        e,
+        "f at line 6, column 9: drive.tm = 0.1.2 is not a number: a number has one decimal point \
+         at most, and none after its exponent; drive.tm takes a number in s, written like 0.1, \
+         -2.5e-3 or 1000"
+    );
+    let e = refused(&format!("{STEP}[drive]\ntm = 1e\n"));
+    assert!(
+        e.contains(
+            "drive.tm = 1e is not a number: the exponent after `e` needs digits (1e-3, 2e4)"
+        ),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[drive]\ntm = .5\n"));
+    assert!(
+        e.contains("TOML needs a digit before the decimal point (0.5, not .5)"),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[drive]\ntm = 0,1\n"));
+    assert!(
+        e.ends_with("drive.tm = 0,1: a number's decimal separator is a point: drive.tm = 0.1"),
+        "{e}"
+    );
+    for json in [
+        r#"{"name": "x", "duration": 0.1, "reference": {"amplitude": 0.001}, "drive": {"tm": 1e}}"#,
+        r#"{"name": "x", "duration": 0.1, "reference": {"amplitude": 0.001}, "drive": {"tm": 0.1.2}}"#,
+    ] {
+        let e = refused_json(json);
+        assert!(e.contains("drive.tm = "), "{e}");
+        assert!(
+            e.contains(" is not a number; drive.tm takes a number in s, written like 0.1"),
+            "{e}"
+        );
+    }
+    for e in [
+        refused(&format!("{STEP}[drive]\ntm = 0.1.2\n")),
+        refused(&format!("{STEP}[drive]\ntm = 1_\n")),
+    ] {
+        assert!(!e.contains("expected nothing"), "{e}");
+    }
+}
+
+/// A duration over the sample limit: the sample count, the limit, the longest duration at this
+/// sampling time.
+#[test]
+fn a_too_long_duration_gives_the_longest_allowed() {
+    let e = refused(&format!(
+        "{}[drive]\nsample_time = 0.002\n",
+        STEP.replace("duration = 0.1", "duration = 5000")
+    ));
+    assert_eq!(
+        e,
+        "f: duration must be at most 1e6 samples of drive.sample_time = 0.002 s (their trace is \
+         about 160 MB): at this sampling time the longest duration is 2000 s; shorten the \
+         duration or lengthen the sampling time, got 5000 s, 2.5e6 samples"
+    );
+}
+
+/// One of `static` and `coulomb` given, the other's default on the wrong side of it.
+#[test]
+fn a_coulomb_level_above_the_default_static_says_static_was_not_given() {
+    let e = refused(&format!("{STEP}[friction]\ncoulomb = 0.2\n"));
+    assert_eq!(
+        e,
+        "f: friction.coulomb = 0.2 is above the breakaway torque friction.static, which is not \
+         given: its default 0.1 p.u. is below it (static must be >= coulomb); give \
+         friction.static >= 0.2"
+    );
+    let e = refused(&format!(
+        "{STEP}[friction]\nmodel = \"stribeck\"\nstatic = 0.05\n"
+    ));
+    assert!(
+        e.contains("friction.static = 0.05 is below the Coulomb torque friction.coulomb, which is not given: its default 0.07 p.u. is above it"),
+        "{e}"
+    );
+    // In an SI file the default is said in the file's unit (0.1 times the rated torque).
+    let si = "[units]\nsystem = \"rotary\"\n[drive]\ninertia = 1e-3\nrated_torque = 2.0\n\
+              rated_speed = 300.0\n";
+    let e = refused(&format!("{STEP}{si}[friction]\ncoulomb = 0.5\n"));
+    assert!(e.contains("its default 0.2 N m is below it"), "{e}");
+    // Both given: the plain constraint.
+    let e = refused(&format!("{STEP}[friction]\nstatic = 0.1\ncoulomb = 0.2\n"));
+    assert!(
+        e.contains("friction.static must be >= friction.coulomb (0.2), got 0.1"),
+        "{e}"
+    );
+}
+
+/// A metric name cut short suggests the name it begins.
+#[test]
+fn a_mistyped_metric_suggests_the_nearest_name() {
+    let e = refused(&format!(
+        "{STEP}[metrics]\nheadline = \"limit_cycle_amp\"\n"
+    ));
+    assert!(
+        e.ends_with("got \"limit_cycle_amp\"; did you mean \"limit_cycle_amplitude\"?"),
+        "{e}"
+    );
+    let e = refused(&format!("{STEP}[metrics]\nheadline = \"flat_spot\"\n"));
+    assert!(e.ends_with("did you mean \"flat_spot_duration\"?"), "{e}");
+}
+
+/// No admissible default: what the search saw and what to give instead.
+#[test]
+fn no_admissible_default_says_what_to_change() {
+    let obs = "[[structure]]\nname = \"obs\"\nkind = \"acceleration-feedback\"\n\
+               estimator = \"observer\"\n";
+    let design = |extra: &str| -> String {
+        let sc = parse("f", &format!("{STEP}{obs}{extra}"), None).unwrap();
+        sc.design(0).unwrap_err().to_string()
+    };
+    // min_damping above what any Km reaches.
+    assert_eq!(
+        design("min_damping = 0.6\n"),
+        "structure \"obs\": design impossible: no default `teo` for B/observer: of `teo` = 0.001 \
+         to 0.02 s, none reaches the damping 0.6 demanded by `min_damping` (the best reaches \
+         0.500); lower `min_damping` to at most 0.500, or give `teo` and `km` (or `te`)"
+    );
+    // A Km whose loop is unstable whatever Teo.
+    assert_eq!(
+        design("km = 2.5\n"),
+        "structure \"obs\": design impossible: no default `teo` for B/observer with `km` = 2.5: \
+         of `teo` = 0.001 to 0.02 s, none gives a stable loop; give a smaller `km` (or a `te`)"
+    );
+    // C's filter: the file's key `tf`, no `km`.
+    let sc = parse(
+        "f",
+        &format!(
+            "{STEP}[[structure]]\nname = \"c\"\nkind = \"disturbance-observer\"\nmin_damping = 0.7\n"
+        ),
+        None,
+    )
+    .unwrap();
+    let e = sc.design(0).unwrap_err().to_string();
+    assert!(
+        e.ends_with("none reaches the damping 0.7 demanded by `min_damping` (the best reaches 0.659); lower `min_damping` to at most 0.659, or give `tf`"),
+        "{e}"
+    );
+}
+
+/// `structure = []` compares nothing: refused, in TOML and JSON (absent: every structure).
+#[test]
+fn an_empty_structure_list_is_refused() {
+    let want = "structure is an empty list: it would compare no structure";
+    let e = refused(&STEP.replace("duration = 0.1", "duration = 0.1\nstructure = []"));
+    assert!(e.contains(want), "{e}");
+    let e = refused_json(
+        r#"{"name": "x", "duration": 0.1, "reference": {"amplitude": 0.001}, "structure": []}"#,
+    );
+    assert!(e.starts_with("f.json: "), "{e}");
+    assert!(e.contains(want), "{e}");
+    assert!(
+        e.contains("leave the key out to compare every structure"),
+        "{e}"
+    );
+    assert_eq!(parse("f", STEP, None).unwrap().structures.len(), 7);
+}

@@ -497,13 +497,20 @@ fn duration_and_window_are_ranged() {
     let e = refused(&STEP.replace("duration = 0.2", "duration = 1e4"));
     assert!(
         e.contains(
-            "f: duration must be in [2 T, 1e6 T] = [0.002, 1000] s with T = drive.sample_time"
+            "f: duration must be at most 1e6 samples of drive.sample_time = 0.001 s (their trace \
+             is about 160 MB): at this sampling time the longest duration is 1000 s"
         ),
         "{e}"
     );
-    assert!(e.ends_with("got 10000"), "{e}");
+    assert!(e.ends_with("got 10000 s, 1e7 samples"), "{e}");
     let e = refused(&STEP.replace("duration = 0.2", "duration = 1e-3"));
-    assert!(e.contains("duration must be in [2 T, 1e6 T]"), "{e}");
+    assert!(
+        e.contains(
+            "duration must be at least two samples of drive.sample_time = 0.001 s, i.e. >= \
+             0.002 s, got 0.001"
+        ),
+        "{e}"
+    );
     parse(
         "f",
         &STEP.replace("duration = 0.2", "duration = 1000"),
