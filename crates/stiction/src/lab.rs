@@ -38,7 +38,7 @@ pub fn record(file: &Path, out: &Path, force: bool) -> Result<String, Failure> {
         r.run.trace = Default::default();
         Ok(r)
     };
-    let results = run_prepared(prepared, &finish)?;
+    let results = run_prepared(prepared, &finish, false)?;
     staging.commit()?;
     let names: Vec<String> = results[0]
         .structures

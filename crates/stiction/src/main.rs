@@ -24,6 +24,7 @@ use stiction_workbench::{Failure, Scenario, StructureResult, export, input, prep
              analysis, exact stick-slip simulation, comparison of structures A, B and C",
     after_help = "Without a subcommand: runs the built-in study (like `stiction compare --out out`).\n\n\
 Examples:\n  stiction                                  # built-in study -> out/report.html\n  \
+stiction init                             # a starter scenario of your drive -> drive.toml\n  \
 stiction design scenarios/position-step.toml\n  \
 stiction design scenarios/position-step.toml --json > design.json\n  \
 stiction simulate scenarios/low-speed.toml --out runs/low-speed\n  \
@@ -35,10 +36,24 @@ Exit codes: 0 success, 2 bad input (syntax, unknown key, invalid value, impossib
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Widest terminal table in characters (0: no limit); wider tables wrap their headers and
+    /// split into blocks of columns.
+    #[arg(long, global = true, default_value_t = output::DEFAULT_WIDTH)]
+    width: usize,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Write a commented starter scenario (a drive in SI units, a move, structures A, B with the
+    /// observer, C and A with friction feedforward) to edit into your own drive.
+    #[command(
+        after_help = "Example:\n  stiction init my-axis.toml\n  stiction simulate my-axis.toml --out out/my-axis"
+    )]
+    Init {
+        /// The file to write; an existing file is never overwritten.
+        #[arg(default_value = "drive.toml")]
+        file: PathBuf,
+    },
     /// Per structure: Table I parameters, TS, polynomial beside its target, continuous and exact
     /// discrete poles, largest |z|, noise gain, low-frequency stiffness.
     #[command(after_help = "Example:\n  stiction design scenarios/position-step.toml --json")]
@@ -63,6 +78,9 @@ enum Command {
         /// Replace --out even if it is a non-empty folder stiction did not write.
         #[arg(long)]
         force: bool,
+        /// No tables on the terminal: only errors (the files are written as usual).
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Run scenarios (default: the built-in study) and write DIR/report.html, DIR/metrics.json
     /// and one SVG per scenario.
@@ -79,6 +97,9 @@ enum Command {
         /// Replace --out even if it is a non-empty folder stiction did not write.
         #[arg(long)]
         force: bool,
+        /// No tables on the terminal: only errors (the files are written as usual).
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Every structure of a scenario run as a lab record would log it: DIR/<structure>.csv
     /// (t, reference, position as measured, control and injected in controller units).
@@ -140,11 +161,23 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    output::set_width(cli.width);
     let r = match cli.command {
-        None => compare(&[], Path::new("out"), false),
+        None => compare(&[], Path::new("out"), false, false),
+        Some(Command::Init { file }) => init(&file),
         Some(Command::Design { file, json }) => design(&file, json),
-        Some(Command::Simulate { file, out, force }) => simulate(&file, &out, force),
-        Some(Command::Compare { files, out, force }) => compare(&files, &out, force),
+        Some(Command::Simulate {
+            file,
+            out,
+            force,
+            quiet,
+        }) => simulate(&file, &out, force, quiet),
+        Some(Command::Compare {
+            files,
+            out,
+            force,
+            quiet,
+        }) => compare(&files, &out, force, quiet),
         Some(Command::Record { file, out, force }) => {
             lab::record(&file, &out, force).and_then(|s| print(&s))
         }
@@ -276,31 +309,42 @@ fn design(file: &Path, json: bool) -> Result<(), Failure> {
             || c.speed_filter.is_some()
             || c.output_gain != 1.0;
         let controller = if own {
-            format!(
-                "  controller:               {} form, speed {}, output gain {} (the table's gains \
-                 are torque gains: controller gains times the output gain)\n",
-                export::form_name(c.form),
-                c.speed_filter.map_or("by eq. (1)".to_string(), |f| format!(
-                    "by a FIR filter {:?} on the position",
-                    f.coefficients()
-                )),
-                c.output_gain
+            output::hang(
+                "  controller:               ",
+                &format!(
+                    "{} form, speed {}, output gain {} (the table's gains are torque gains: \
+                     controller gains times the output gain)",
+                    export::form_name(c.form),
+                    c.speed_filter.map_or("by eq. (1)".to_string(), |f| format!(
+                        "by a FIR filter {:?} on the position",
+                        f.coefficients()
+                    )),
+                    c.output_gain
+                ),
+                " ",
             )
         } else {
             String::new()
         };
         let or_dash = |t: String| if t.is_empty() { "-".to_string() } else { t };
-        let _ = std::fmt::Write::write_fmt(
-            &mut s,
-            format_args!(
-                "\n{}\n{controller}  polynomial (ascending s): {}\n  target A(s):              {}\n  continuous poles (1/s):   {}\n  discrete poles:           {}\n",
-                st.name,
+        s.push_str(&format!("\n{}\n{controller}", st.name));
+        for (label, list) in [
+            (
+                "polynomial (ascending s): ",
                 or_dash(fmt_list(&d.polynomial)),
-                or_dash(fmt_list(&d.target)),
+            ),
+            ("target A(s):              ", or_dash(fmt_list(&d.target))),
+            (
+                "continuous poles (1/s):   ",
                 or_dash(fmt_poles(v.get("continuous_poles"))),
+            ),
+            (
+                "discrete poles:           ",
                 fmt_poles(v.get("discrete_poles")),
             ),
-        );
+        ] {
+            s.push_str(&output::hang(&format!("  {label}"), &list, ", "));
+        }
     }
     print(&s)
 }
@@ -330,7 +374,47 @@ fn fmt_poles(v: Option<&serde_json::Value>) -> String {
         .join(", ")
 }
 
-fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
+/// The starter scenario of `stiction init`.
+const STARTER: &str = include_str!("starter.toml");
+
+/// Writes the starter scenario to `file`, which must not exist yet.
+fn init(file: &Path) -> Result<(), Failure> {
+    // `create_new`: an existing file (or one created meanwhile) is never replaced.
+    let mut f = match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(file)
+    {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            return Err(Failure::Input(format!(
+                "{} already exists; stiction init never overwrites a file: give another name \
+                 (stiction init my-drive.toml) or remove it first",
+                file.display()
+            )));
+        }
+        Err(e) => {
+            return Err(Failure::Input(format!(
+                "cannot create {}: {e}",
+                file.display()
+            )));
+        }
+    };
+    f.write_all(STARTER.as_bytes())
+        .and_then(|_| f.flush())
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", file.display())))?;
+    let stem = file
+        .file_stem()
+        .map_or("drive".into(), |s| s.to_string_lossy().into_owned());
+    print(&format!(
+        "wrote {f}: a starter scenario (a 3000 rpm servo drive in SI units, a slow move, \
+         structures A, B observer, C, A + friction feedforward)\nedit the keys marked EDIT, \
+         then:\n  stiction design {f}\n  stiction simulate {f} --out out/{stem}\n",
+        f = file.display()
+    ))
+}
+
+fn simulate(file: &Path, out: &Path, force: bool, quiet: bool) -> Result<(), Failure> {
     let (sc, inputs) = input::load_with_sources(file)?;
     let dest = output::Out {
         dir: out,
@@ -348,7 +432,7 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
         })?;
         Ok(plot::keep_for_plot(sc, r))
     };
-    let results = run_prepared(prepared, &finish)?;
+    let results = run_prepared(prepared, &finish, quiet)?;
     let sr = &results[0];
     let svg = plot::scenario_svg(sr).map_err(Failure::Run)?;
     staging.stream("metrics.json", |w| {
@@ -357,6 +441,9 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
     })?;
     staging.write(&format!("{}.svg", slug(&sr.scenario.name)), svg.as_bytes())?;
     staging.commit()?;
+    if quiet {
+        return Ok(());
+    }
     print(&format!(
         "{}\n{}\nall metrics\n{}\nwrote {} files to {}\n",
         sr.scenario.name,
@@ -367,7 +454,7 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<(), Failure> {
     ))
 }
 
-fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
+fn compare(files: &[PathBuf], out: &Path, force: bool, quiet: bool) -> Result<(), Failure> {
     let mut scenarios: Vec<Scenario> = Vec::new();
     let mut inputs: Vec<PathBuf> = Vec::new();
     if files.is_empty() {
@@ -386,7 +473,7 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
     dest.check()?;
     // Every bad input (names, designs) is found before any run starts.
     let prepared = prepare(scenarios)?;
-    let results = run_prepared(prepared, &|sc, r| Ok(plot::keep_for_plot(sc, r)))?;
+    let results = run_prepared(prepared, &|sc, r| Ok(plot::keep_for_plot(sc, r)), quiet)?;
     // Figures in parallel too (each is independent); collected in order.
     use rayon::prelude::*;
     let svgs: Vec<String> = results
@@ -412,6 +499,9 @@ fn compare(files: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
         report::html(&results, &svgs).into_bytes(),
     ));
     dest.write(&files_out)?;
+    if quiet {
+        return Ok(());
+    }
     let mut s = String::new();
     for sr in &results {
         s.push_str(&format!("{}\n", report::labelled(&sr.scenario.name)));

@@ -6,19 +6,182 @@ use stiction_design::Design;
 use stiction_workbench::export::metric_label;
 use stiction_workbench::{Failure, ScenarioResult};
 
-/// A plain text table (first column left-aligned, the rest right-aligned).
-pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
-    let nc = header.len();
-    let mut w: Vec<usize> = header.iter().map(|h| h.len()).collect();
-    for r in rows {
-        for (j, c) in r.iter().enumerate().take(nc) {
-            w[j] = w[j].max(c.chars().count());
+/// The widest terminal table by default (characters); `--width` changes it, 0 for no limit.
+pub const DEFAULT_WIDTH: usize = 120;
+
+static WIDTH: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(DEFAULT_WIDTH);
+
+/// Sets the widest terminal table (0: no limit).
+pub fn set_width(width: usize) {
+    WIDTH.store(width, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// `prefix` and `text`, a list joined by `sep`, in lines as wide as the tables at most: broken
+/// after a separator, the next line indented under the first item.
+pub fn hang(prefix: &str, text: &str, sep: &str) -> String {
+    let max = match WIDTH.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => usize::MAX,
+        w => w,
+    };
+    let indent = " ".repeat(prefix.chars().count());
+    let mut out = String::new();
+    let mut line = prefix.to_string();
+    for (i, part) in text.split(sep).enumerate() {
+        if i == 0 {
+            line.push_str(part);
+        } else if line.chars().count() + sep.chars().count() + part.chars().count() <= max {
+            line.push_str(sep);
+            line.push_str(part);
+        } else {
+            out.push_str(&line);
+            out.push_str(sep.trim_end());
+            out.push('\n');
+            line = format!("{indent}{part}");
         }
     }
+    out.push_str(&line);
+    out.push('\n');
+    out
+}
+
+/// A plain text table (first column left-aligned, the rest right-aligned), at most as wide as
+/// [`set_width`] says: a wider table first wraps its longest headers onto more lines, then is
+/// split into blocks of columns, each repeating the first column.
+pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    match WIDTH.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => table_within(header, rows, usize::MAX),
+        w => table_within(header, rows, w),
+    }
+}
+
+/// The words a header may be wrapped between: after a space (dropped) or after `-` and `/`
+/// (kept), never inside brackets (`[rev s]`, `(N m/rev)` stay whole). Each word with the text
+/// that joins it to the next on one line.
+fn header_words(h: &str) -> Vec<(String, &'static str)> {
+    let mut words = Vec::new();
+    let mut w = String::new();
+    let mut depth = 0usize;
+    for c in h.chars() {
+        match c {
+            '(' | '[' => depth += 1,
+            ')' | ']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth == 0 && c == ' ' {
+            if !w.is_empty() {
+                words.push((std::mem::take(&mut w), " "));
+            }
+            continue;
+        }
+        w.push(c);
+        if depth == 0 && (c == '-' || c == '/') {
+            words.push((std::mem::take(&mut w), ""));
+        }
+    }
+    if !w.is_empty() {
+        words.push((w, ""));
+    }
+    words
+}
+
+/// `h` wrapped into lines of at most `width` characters (a longer word gets its own line).
+fn wrap_greedy(h: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut joiner = "";
+    for (word, next) in header_words(h) {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + joiner.len() + word.chars().count() <= width => {
+                l.push_str(joiner);
+                l.push_str(&word);
+            }
+            _ => lines.push(word),
+        }
+        joiner = next;
+    }
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    lines
+}
+
+/// `h` in as few lines of at most `width` characters as wrapping allows, those lines as even as
+/// possible (`A + FF` / `130 %`, not `A + FF 130` / `%`).
+fn wrap_header(h: &str, width: usize) -> Vec<String> {
+    let greedy = wrap_greedy(h, width);
+    (1..width)
+        .map(|w| wrap_greedy(h, w))
+        .find(|l| l.len() <= greedy.len())
+        .unwrap_or(greedy)
+}
+
+fn width_of(lines: &[String]) -> usize {
+    lines.iter().map(|l| l.chars().count()).max().unwrap_or(0)
+}
+
+/// Headers wrap onto two lines at most: more would not read at a glance; a table that needs more
+/// is split into blocks of columns instead.
+const MAX_HEADER_LINES: usize = 2;
+
+/// The headers of a table wrapped so that it is at most `max` wide, every header no wider than a
+/// common cap (the widest that fits) nor than needed by its cells; `None` if two lines per header
+/// are not enough.
+fn fitted_headers(header: &[&str], cells: &[usize], max: usize) -> Option<Vec<Vec<String>>> {
+    let total = |heads: &[Vec<String>]| {
+        heads
+            .iter()
+            .zip(cells)
+            .map(|(h, &c)| width_of(h).max(c))
+            .sum::<usize>()
+            + 2 * heads.len().saturating_sub(1)
+    };
+    let widest = header.iter().map(|h| h.chars().count()).max().unwrap_or(0);
+    for cap in (1..=widest).rev() {
+        let heads: Vec<Vec<String>> = header
+            .iter()
+            .zip(cells)
+            .map(|(h, &c)| {
+                if h.chars().count() <= cap.max(c) {
+                    vec![h.to_string()]
+                } else {
+                    wrap_header(h, cap.max(c))
+                }
+            })
+            .collect();
+        if heads.iter().any(|h| h.len() > MAX_HEADER_LINES) {
+            return None;
+        }
+        if total(&heads) <= max {
+            return Some(heads);
+        }
+    }
+    None
+}
+
+fn table_within(header: &[&str], rows: &[Vec<String>], max: usize) -> String {
+    let nc = header.len();
+    let chars = |s: &str| s.chars().count();
+    let mut cells = vec![0; nc];
+    for r in rows {
+        for (j, c) in r.iter().enumerate().take(nc) {
+            cells[j] = cells[j].max(chars(c));
+        }
+    }
+    let heads = match fitted_headers(header, &cells, max) {
+        Some(h) => h,
+        None if nc > 2 => return blocks(header, rows, &cells, max),
+        // One column beside the first: as narrow as it gets, even if still too wide.
+        None => header.iter().map(|h| vec![h.to_string()]).collect(),
+    };
+    let w: Vec<usize> = heads
+        .iter()
+        .zip(&cells)
+        .map(|(h, &c)| width_of(h).max(c))
+        .collect();
+    let lines = heads.iter().map(Vec::len).max().unwrap_or(1);
     let mut s = String::new();
-    let line = |s: &mut String, cells: &[String]| {
+    let line = |s: &mut String, cells: &[&str]| {
         for (j, c) in cells.iter().enumerate().take(nc) {
-            let pad = w[j] - c.chars().count();
+            let pad = w[j] - chars(c);
             if j == 0 {
                 s.push_str(c);
                 s.push_str(&" ".repeat(pad));
@@ -28,19 +191,79 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
                 s.push_str(c);
             }
         }
+        // The first line of a wrapped header may end in blanks.
+        let kept = s.trim_end_matches(' ').len();
+        s.truncate(kept);
         s.push('\n');
     };
-    line(
-        &mut s,
-        &header.iter().map(|h| h.to_string()).collect::<Vec<_>>(),
-    );
-    let total: usize = w.iter().sum::<usize>() + 2 * (nc - 1);
-    s.push_str(&"-".repeat(total));
+    // A wrapped header ends on the line right above the rule.
+    for i in 0..lines {
+        let cells: Vec<&str> = heads
+            .iter()
+            .map(|h| {
+                let skip = lines - h.len();
+                if i < skip { "" } else { h[i - skip].as_str() }
+            })
+            .collect();
+        line(&mut s, &cells);
+    }
+    s.push_str(&"-".repeat(w.iter().sum::<usize>() + 2 * (nc - 1)));
     s.push('\n');
     for r in rows {
-        line(&mut s, r);
+        let cells: Vec<&str> = r.iter().map(String::as_str).collect();
+        line(&mut s, &cells);
     }
     s
+}
+
+/// A table too wide even with wrapped headers, as blocks of its columns (each with the first
+/// column): the fewest blocks of even size that fit.
+fn blocks(header: &[&str], rows: &[Vec<String>], cells: &[usize], max: usize) -> String {
+    let n = header.len() - 1;
+    let pick = |cols: &[usize]| -> (Vec<&str>, Vec<usize>) {
+        std::iter::once(0)
+            .chain(cols.iter().copied())
+            .map(|j| (header[j], cells[j]))
+            .unzip()
+    };
+    let fits = |cols: &[usize]| {
+        let (h, c) = pick(cols);
+        fitted_headers(&h, &c, max).is_some()
+    };
+    let split = |count: usize| -> Vec<Vec<usize>> {
+        // Sizes differing by one at most, the larger blocks first.
+        let (per, extra) = (n / count, n % count);
+        let mut next = 1;
+        (0..count)
+            .map(|b| {
+                let len = per + usize::from(b < extra);
+                let g: Vec<usize> = (next..next + len).collect();
+                next += len;
+                g
+            })
+            .collect()
+    };
+    let groups = (2..=n)
+        .map(split)
+        .find(|gs| gs.iter().all(|g| fits(g)))
+        .unwrap_or_else(|| split(n));
+    groups
+        .iter()
+        .map(|g| {
+            let (h, _) = pick(g);
+            let r: Vec<Vec<String>> = rows
+                .iter()
+                .map(|row| {
+                    std::iter::once(0)
+                        .chain(g.iter().copied())
+                        .map(|j| row.get(j).cloned().unwrap_or_default())
+                        .collect()
+                })
+                .collect();
+            table_within(&h, &r, max)
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// The filter constants a design uses (`TF1 = 2.00e-3, ...`), `-` for none.
@@ -475,9 +698,9 @@ pub fn study_table(results: &[ScenarioResult]) -> String {
         Some((h, rows)) => {
             let hr: Vec<&str> = h.iter().map(String::as_str).collect();
             format!(
-                "main table (headline metric per scenario; - = does not occur)\n{}columns: {}\n",
+                "main table (headline metric per scenario; - = does not occur)\n{}{}",
                 table(&hr, &rows),
-                study_legend(results)
+                hang("columns: ", &study_legend(results), "; ")
             )
         }
         None => String::new(),

@@ -8,10 +8,11 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use stiction_workbench::{Failure, Finish, Prepared, ScenarioResult, run_prepared as run};
 
-/// [`stiction_workbench::run_prepared`] with the progress bar.
+/// [`stiction_workbench::run_prepared`] with the progress bar (none when `quiet`).
 pub fn run_prepared(
     prepared: Prepared,
     finish: &Finish<'_>,
+    quiet: bool,
 ) -> Result<Vec<ScenarioResult>, Failure> {
     let total: usize = prepared
         .scenarios()
@@ -22,7 +23,7 @@ pub fn run_prepared(
     if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}") {
         pb.set_style(style);
     }
-    let tty = std::io::stderr().is_terminal();
+    let tty = !quiet && std::io::stderr().is_terminal();
     let delay = std::env::var("STICTION_PROGRESS_DELAY_MS")
         .ok()
         .and_then(|v| v.parse::<u64>().ok())

@@ -165,10 +165,12 @@ fn design_text_lists_the_filter_constants() {
     let mut seen = 0;
     for s in js["structures"].as_array().unwrap() {
         let name = s["name"].as_str().unwrap();
+        // The table may be split into blocks of columns: the structure's row in each.
         let line = text
             .lines()
-            .find(|l| l.split_whitespace().next() == Some(name))
-            .unwrap();
+            .filter(|l| l.split_whitespace().next() == Some(name))
+            .collect::<Vec<_>>()
+            .join(" ");
         for (key, sym) in [("tf1", "TF1"), ("tf2", "TF2"), ("teo", "Teo"), ("tf", "TF")] {
             let tag = format!(" {sym} = ");
             match s["filters"][key].as_f64() {
@@ -342,21 +344,58 @@ fn golden_main_table_of_the_builtin_study() {
 fn readme_study_table_is_the_golden_main_table() {
     let golden = include_str!("golden/study.txt");
     let main = &golden[golden.rfind("main table (").expect("golden main table")..];
-    let mut lines = main.lines().skip(1);
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split("  ")
-        .map(str::trim)
-        .filter(|c| !c.is_empty())
-        .map(String::from)
-        .collect();
+    let lines: Vec<&str> = main.lines().skip(1).collect();
+    // The header may be wrapped onto lines above the rule; every column is right-aligned (the
+    // first left-aligned), so a column's header lines end where its cells end.
+    let rule = lines
+        .iter()
+        .position(|l| l.starts_with("---"))
+        .expect("rule");
+    let first_row = lines[rule + 1];
+    let mut edges = Vec::new();
+    let mut in_cell = false;
+    for (i, c) in first_row.char_indices() {
+        if c != ' ' && !in_cell {
+            in_cell = true;
+        } else if c == ' ' && in_cell {
+            in_cell = false;
+            edges.push(i);
+        }
+    }
+    edges.push(first_row.len());
+    // Column 0 is left-aligned: it ends at its widest cell.
+    edges[0] = lines[rule + 1..]
+        .iter()
+        .take_while(|l| !l.starts_with("columns: "))
+        .filter_map(|l| l.split(' ').next())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    let mut header = vec![String::new(); edges.len()];
+    for l in &lines[..rule] {
+        let mut start = 0;
+        for (j, &end) in edges.iter().enumerate() {
+            let piece = l.get(start..end.min(l.len())).unwrap_or("").trim();
+            if !piece.is_empty() {
+                let h = &mut header[j];
+                if !h.is_empty() && !h.ends_with('-') && !h.ends_with('/') {
+                    h.push(' ');
+                }
+                h.push_str(piece);
+            }
+            start = end;
+        }
+    }
     let mut golden_rows = vec![header];
     let mut golden_legend = String::new();
-    for l in lines {
+    for l in &lines[rule + 1..] {
         if let Some(rest) = l.strip_prefix("columns: ") {
             golden_legend = rest.to_string();
-        } else if !l.starts_with("---") && !l.trim().is_empty() {
+        } else if let Some(rest) = l.strip_prefix("  ") {
+            // The legend's continuation lines.
+            golden_legend.push(' ');
+            golden_legend.push_str(rest.trim_start());
+        } else if !l.trim().is_empty() {
             golden_rows.push(l.split_whitespace().map(String::from).collect());
         }
     }
@@ -1309,7 +1348,15 @@ fn si_scenario_outputs_say_their_units() {
     let f = dir.path().join("si.toml");
     std::fs::write(&f, toml_src).unwrap();
     let out = dir.path().join("out");
-    let text = stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    // Without a width limit every header is on one line.
+    let text = stdout_ok(
+        bin()
+            .arg("simulate")
+            .arg(&f)
+            .arg("--out")
+            .arg(&out)
+            .args(["--width", "0"]),
+    );
     assert!(
         text.contains("IAE [rev s]") && text.contains("m1R noise [N m]"),
         "{text}"
@@ -1946,4 +1993,176 @@ fn compensation_study_shows_what_the_model_document_says() {
     ] {
         assert!((iae(s) / iae("A + speed FF") - 1.0).abs() < 0.05, "{s}");
     }
+}
+
+/// `stiction init` writes the starter scenario (default `drive.toml`), which runs as written, and
+/// never overwrites a file.
+#[test]
+fn init_writes_a_starter_that_runs_and_never_overwrites() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let said = stdout_ok(bin().current_dir(root).arg("init"));
+    let f = root.join("drive.toml");
+    assert!(said.starts_with("wrote drive.toml"), "{said}");
+    assert!(
+        said.contains("stiction simulate drive.toml --out out/drive"),
+        "{said}"
+    );
+    let text = std::fs::read_to_string(&f).unwrap();
+    // An SI drive from a data sheet, a test, A, B with the observer, C, one compensation method.
+    for key in [
+        "system = \"rotary\"",
+        "rated_speed = ",
+        "rated_torque = ",
+        "inertia = ",
+        "encoder_counts = ",
+        "sample_time = ",
+        "[reference]",
+        "kind = \"standard\"",
+        "estimator = \"observer\"",
+        "kind = \"disturbance-observer\"",
+        "[structure.friction_feedforward]",
+    ] {
+        assert!(text.contains(key), "starter lacks {key}");
+    }
+    let sc = stiction_workbench::load(&f).unwrap();
+    assert_eq!(sc.structures.len(), 4);
+    assert!(!sc.units.is_per_unit());
+    // It runs as written: design and simulate succeed, every structure writes its CSV.
+    stdout_ok(bin().current_dir(root).args(["design", "drive.toml"]));
+    let out = root.join("out/drive");
+    stdout_ok(bin().arg("simulate").arg(&f).arg("--out").arg(&out));
+    for csv in [
+        "a.csv",
+        "b-observer.csv",
+        "c.csv",
+        "a-friction-feedforward.csv",
+    ] {
+        assert!(out.join(csv).is_file(), "{csv}");
+    }
+    // A second init refuses: exit 2, a clear message, nothing on stdout, the file untouched.
+    std::fs::write(&f, "# my edits\n").unwrap();
+    for args in [vec!["init"], vec!["init", "drive.toml"]] {
+        let o = bin().current_dir(root).args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        assert!(o.stdout.is_empty());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("drive.toml already exists; stiction init never overwrites a file"),
+            "{err}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "# my edits\n");
+    // Another name is written as given.
+    stdout_ok(bin().current_dir(root).args(["init", "axis 2.toml"]));
+    assert_eq!(
+        std::fs::read_to_string(root.join("axis 2.toml")).unwrap(),
+        text
+    );
+}
+
+/// `--quiet`: no tables, the files written as usual; errors still said.
+#[test]
+fn quiet_prints_only_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.toml", GOOD);
+    let out = dir.path().join("sim");
+    let o = bin()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty() && o.stderr.is_empty());
+    assert!(out.join("a.csv").is_file() && out.join("metrics.json").is_file());
+    let cmp = dir.path().join("cmp");
+    let o = bin()
+        .arg("compare")
+        .arg(&f)
+        .arg("--out")
+        .arg(&cmp)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty() && o.stderr.is_empty());
+    assert!(cmp.join("report.html").is_file());
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        &GOOD.replace("tm = 0.1", "tm = -1.0"),
+    );
+    let o = bin()
+        .arg("simulate")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("b"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("drive.tm must be > 0, got -1"));
+}
+
+/// Terminal tables are at most 120 characters wide: a scenario of 10 structures (the 9 of
+/// compensation-low-speed.toml and B with the observer) splits its "all metrics" table into
+/// blocks of columns (each with the metric names), and every structure's value of every metric
+/// is still there once; `--width 0` puts each table in one block.
+#[test]
+fn terminal_tables_fit_120_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(scenarios_dir().join("compensation-low-speed.toml")).unwrap();
+    let f = write(
+        dir.path(),
+        "ten.toml",
+        &format!(
+            "{src}\n[[structure]]\nname = \"B observer\"\nkind = \"acceleration-feedback\"\n\
+             estimator = \"observer\"\n"
+        ),
+    );
+    let text = stdout_ok(
+        bin()
+            .arg("simulate")
+            .arg(&f)
+            .arg("--out")
+            .arg(dir.path().join("o")),
+    );
+    let widest = text.lines().map(|l| l.chars().count()).max().unwrap();
+    assert!(widest <= 120, "{widest}:\n{text}");
+    let sc = stiction_workbench::load(&f).unwrap();
+    assert_eq!(sc.structures.len(), 10);
+    let all = &text[text.find("all metrics\n").unwrap()..];
+    for metric in stiction_workbench::metrics::FIELD_NAMES {
+        let cells: usize = all
+            .lines()
+            .filter(|l| l.split_whitespace().next() == Some(metric))
+            .map(|l| l.split_whitespace().count() - 1)
+            .sum();
+        assert_eq!(cells, 10, "{metric}: one value per structure\n{all}");
+    }
+    let blocks = all.lines().filter(|l| l.starts_with("metric ")).count();
+    assert!(blocks >= 2, "{all}");
+    for s in &sc.structures {
+        assert!(all.contains(&s.name), "{} not in a header:\n{all}", s.name);
+    }
+    // The design table of the same scenario too.
+    let design = stdout_ok(bin().arg("design").arg(&f));
+    let widest = design.lines().map(|l| l.chars().count()).max().unwrap();
+    assert!(widest <= 120, "{widest}:\n{design}");
+    // No limit: one block, wider than 120.
+    let wide = stdout_ok(
+        bin()
+            .arg("simulate")
+            .arg(&f)
+            .arg("--out")
+            .arg(dir.path().join("o"))
+            .args(["--width", "0"]),
+    );
+    let all = &wide[wide.find("all metrics\n").unwrap()..];
+    assert_eq!(all.lines().filter(|l| l.starts_with("metric ")).count(), 1);
+    assert!(wide.lines().any(|l| l.chars().count() > 120));
 }
