@@ -67,8 +67,15 @@ impl Entry {
     }
 }
 
+/// How deep the scans below follow nested tables and arrays (a scenario nests three levels; a
+/// deeper file must not exhaust the stack).
+const MAX_DEPTH: usize = 32;
+
 fn toml_entries(src: &str) -> Vec<Entry> {
     fn table(t: &DeTable<'_>, path: &[Seg], out: &mut Vec<Entry>) {
+        if path.len() > MAX_DEPTH {
+            return;
+        }
         for (k, v) in t.iter() {
             let mut p = path.to_vec();
             p.push(Seg::Key(k.get_ref().to_string()));
@@ -99,6 +106,7 @@ fn toml_entries(src: &str) -> Vec<Entry> {
         });
         match v {
             DeValue::Table(t) => table(t, &path, out),
+            DeValue::Array(_) if path.len() > MAX_DEPTH => {}
             DeValue::Array(a) => {
                 for (i, x) in a.iter().enumerate() {
                     let mut p = path.clone();
@@ -168,6 +176,9 @@ impl JsonScan<'_> {
     /// One value at `path`; `None` where the text stops being JSON (the entries open there keep
     /// an open end).
     fn value(&mut self, path: &[Seg]) -> Option<()> {
+        if path.len() > MAX_DEPTH {
+            return None;
+        }
         self.ws();
         let start = self.i;
         match *self.s.get(self.i)? {
@@ -392,7 +403,10 @@ fn unit(path: &[Seg], c: &Ctx) -> Option<Unit> {
         ("reference_feedforward", "speed" | "acceleration") => {
             Unit::Note("a feedforward gain, 1 = the full reference")
         }
-        ("cogging", "periods") => Unit::In(format!("periods per {}", signal(true))),
+        ("cogging", "periods") => si(
+            "periods per p.u. position",
+            format!("periods per {}", u.position_unit()),
+        ),
         (_, "phase") => Unit::In("rad".into()),
         (_, "frequency") => Unit::In("Hz".into()),
         ("structure", "te" | "tf" | "teo") => seconds(),
@@ -492,6 +506,14 @@ fn quantity_hint(text: &str, unit: Option<&Unit>) -> String {
     if suffix.is_empty() {
         return format!("; write the number without quotes: {}", t[..i].trim());
     }
+    // Only a unit after the number (`ms`, `N m`, `rad/s`), not any text.
+    if !suffix.starts_with(char::is_alphabetic)
+        || !suffix
+            .chars()
+            .all(|c| c.is_alphanumeric() || " /^".contains(c))
+    {
+        return String::new();
+    }
     match unit {
         Some(Unit::In(u)) if u == "s" => TIME_SUFFIXES
             .iter()
@@ -503,9 +525,17 @@ fn quantity_hint(text: &str, unit: Option<&Unit>) -> String {
     }
 }
 
-/// Why a TOML number does not parse, from the parser's message.
-fn number_syntax(msg: &str) -> Option<&'static str> {
+/// Why a TOML number (`raw`) does not parse, from the parser's message.
+fn number_syntax(msg: &str, raw: &str) -> Option<&'static str> {
+    let points = raw.matches('.').count();
+    let point_after_exponent = raw.find(['e', 'E']).is_some_and(|i| raw[i..].contains('.'));
+    let foreign = raw
+        .chars()
+        .any(|c| !(c.is_ascii_digit() || "+-.eE_".contains(c)));
     Some(match msg.split(", expected").next().unwrap_or(msg) {
+        "invalid float" if foreign || (points < 2 && !point_after_exponent) => {
+            "a number holds only digits, one decimal point, an exponent and signs"
+        }
         "invalid float" => "a number has one decimal point at most, and none after its exponent",
         "invalid exponent" => "the exponent after `e` needs digits (1e-3, 2e4)",
         "invalid mantissa" => "TOML needs a digit before the decimal point (0.5, not .5)",
@@ -583,7 +613,12 @@ fn reword(msg: &str, entry: Option<&Entry>, src: &str, c: &Ctx) -> String {
         );
     }
     // The parser's own messages: a malformed number, an unquoted word.
-    let why = number_syntax(msg);
+    let why = number_syntax(msg, raw.unwrap_or_default());
+    if raw == Some("")
+        && let Some(u) = &unit
+    {
+        return format!("{key} has no value; it takes a number{}", u.text());
+    }
     if let Some(raw) = raw {
         let takes = unit
             .as_ref()
@@ -610,7 +645,11 @@ fn reword(msg: &str, entry: Option<&Entry>, src: &str, c: &Ctx) -> String {
         // `tm = 1,5`: a decimal comma.
         let after = entry.map_or("", |e| src.get(e.end..).unwrap_or_default());
         if msg.starts_with("unexpected key or value")
-            && raw.parse::<f64>().is_ok()
+            && raw
+                .trim_start_matches(['-', '+'])
+                .chars()
+                .all(|c| c.is_ascii_digit())
+            && !raw.is_empty()
             && let Some(digits) = after.strip_prefix(',').map(|a| {
                 a.chars()
                     .take_while(char::is_ascii_digit)
@@ -730,6 +769,11 @@ mod tests {
         // Malformed text: what was read so far is kept, the open table unfinished.
         let e = json_entries(r#"{"drive": {"tm": 0.1.2, "tb": 1}}"#);
         assert!(e.iter().any(|x| path_text(&x.path) == "drive.tm" && !x.key));
+        // Deep nesting stops the scan, not the stack.
+        let deep = format!("{}{}", "[".repeat(1 << 20), "]".repeat(1 << 20));
+        assert!(json_entries(&deep).len() <= MAX_DEPTH + 2);
+        let deep = format!("a = {}{}", "[".repeat(1 << 16), "]".repeat(1 << 16));
+        let _ = toml_entries(&deep);
     }
 
     #[test]

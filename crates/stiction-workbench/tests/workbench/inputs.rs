@@ -324,6 +324,14 @@ fn a_malformed_number_is_explained() {
         e.contains("TOML needs a digit before the decimal point (0.5, not .5)"),
         "{e}"
     );
+    let e = refused(&format!("{STEP}[drive]\ntm = 0.1x\n"));
+    assert!(
+        e.contains(
+            "drive.tm = 0.1x is not a number: a number holds only digits, one decimal point, an \
+             exponent and signs"
+        ),
+        "{e}"
+    );
     let e = refused(&format!("{STEP}[drive]\ntm = 0,1\n"));
     assert!(
         e.ends_with("drive.tm = 0,1: a number's decimal separator is a point: drive.tm = 0.1"),
@@ -462,4 +470,24 @@ fn an_empty_structure_list_is_refused() {
         "{e}"
     );
     assert_eq!(parse("f", STEP, None).unwrap().structures.len(), 7);
+}
+
+/// Finding the key of an error follows deep nesting only so far: a deeply nested file is refused
+/// with a message, never a stack overflow.
+#[test]
+fn deeply_nested_files_are_refused_with_a_message() {
+    let deep = format!(
+        "{{\"name\": {}{}}}",
+        "[".repeat(100_000),
+        "]".repeat(100_000)
+    );
+    let e = refused_json(&deep);
+    assert!(e.starts_with("f.json at line 1"), "{e}");
+    let deep = format!(
+        "{STEP}[drive]\ntm = {}{}\n",
+        "[".repeat(100_000),
+        "]".repeat(100_000)
+    );
+    let e = refused(&deep);
+    assert!(e.starts_with("f at line"), "{e}");
 }
