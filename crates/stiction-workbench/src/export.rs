@@ -328,15 +328,24 @@ impl DesignUnits {
 /// (counts, the flag, percentages). `y` is the controlled output: a position in position mode, a
 /// speed in speed mode.
 pub fn metric_unit(sc: &Scenario, name: &str) -> Option<String> {
-    let u = &sc.units;
-    if u.is_per_unit() {
+    if sc.units.is_per_unit() {
         return None;
     }
-    let y = match sc.mode {
+    metric_unit_any(sc, name)
+}
+
+/// The unit of metric `name` in any scenario: the file's units in SI, `p.u.` (and `s`, `%`) in a
+/// per-unit scenario; `None` for counts and flags.
+pub fn metric_unit_any(sc: &Scenario, name: &str) -> Option<String> {
+    let u = &sc.units;
+    let pu = u.is_per_unit();
+    let pick = |si: &'static str| if pu { "p.u." } else { si };
+    let y = pick(match sc.mode {
         LoopMode::Position => u.position_unit(),
         LoopMode::Speed => u.speed_unit(),
-    };
+    });
     Some(match name {
+        "overshoot_percent" => "%".to_string(),
         "iae" => format!("{y} s"),
         "ise" => format!("({y})^2 s"),
         "itae" => format!("{y} s^2"),
@@ -349,8 +358,8 @@ pub fn metric_unit(sc: &Scenario, name: &str) -> Option<String> {
         | "load_peak_deviation" => y.to_string(),
         "rise_time" | "settling_time" | "stuck_time" | "limit_cycle_period"
         | "oscillation_period" | "flat_spot_duration" | "load_recovery_time" => "s".to_string(),
-        "speed_ripple_rms" | "speed_ripple_pp" => u.speed_unit().to_string(),
-        "torque_ref_rms" | "torque_noise_rms" => u.torque_unit().to_string(),
+        "speed_ripple_rms" | "speed_ripple_pp" => pick(u.speed_unit()).to_string(),
+        "torque_ref_rms" | "torque_noise_rms" => pick(u.torque_unit()).to_string(),
         _ => return None,
     })
 }

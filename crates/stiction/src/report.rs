@@ -380,29 +380,7 @@ pub fn reading(sr: &ScenarioResult) -> String {
 /// `label [unit]` for a metric in the report: the file's units in an SI scenario, per-unit ones
 /// (`p.u.`, `s`) otherwise.
 fn html_label(sc: &Scenario, name: &str, label: &str) -> String {
-    if !sc.units.is_per_unit() {
-        return stiction_workbench::export::metric_label(sc, name, label);
-    }
-    let unit = match name {
-        "iae" | "itae" => Some(if name == "iae" { "p.u. s" } else { "p.u. s^2" }),
-        "ise" => Some("p.u.^2 s"),
-        "max_abs_error"
-        | "final_error"
-        | "steady_state_error"
-        | "limit_cycle_amplitude"
-        | "oscillation_amplitude"
-        | "reversal_peak_error"
-        | "load_peak_deviation"
-        | "speed_ripple_rms"
-        | "speed_ripple_pp"
-        | "torque_ref_rms"
-        | "torque_noise_rms" => Some("p.u."),
-        "rise_time" | "settling_time" | "stuck_time" | "limit_cycle_period"
-        | "oscillation_period" | "flat_spot_duration" | "load_recovery_time" => Some("s"),
-        "overshoot_percent" => Some("%"),
-        _ => None,
-    };
-    match unit {
+    match stiction_workbench::export::metric_unit_any(sc, name) {
         Some(u) => format!("{label} [{u}]"),
         None => label.to_string(),
     }
@@ -583,6 +561,15 @@ mod tests {
         stiction_workbench::run_all(vec![sc]).unwrap().remove(0)
     }
 
+    /// The structure that can be built with the lowest IAE.
+    fn best_realizable_iae(sr: &ScenarioResult) -> &stiction_workbench::StructureResult {
+        sr.structures
+            .iter()
+            .filter(|r| !is_reference(r))
+            .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
+            .unwrap()
+    }
+
     const STEP: &str = "name = \"step\"\nduration = 0.2\n[reference]\namplitude = 0.01\n[metrics]\nheadline = \"iae\"\n";
 
     #[test]
@@ -591,12 +578,7 @@ mod tests {
         let text = reading(&sr);
         assert!(text.starts_with("Headline metric iae"), "{text}");
         // The best realizable structure is named, never B/ideal; B/ideal is called a reference.
-        let best = sr
-            .structures
-            .iter()
-            .filter(|r| !is_reference(r))
-            .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
-            .unwrap();
+        let best = best_realizable_iae(&sr);
         assert!(
             text.contains(&format!("lowest for {} (", best.run.structure)),
             "{text}"
@@ -625,12 +607,7 @@ mod tests {
         let sr = study_of(STEP);
         let html = html(std::slice::from_ref(&sr), &[Vec::new()]);
         // The IAE column: the best realizable structure's value is marked, B/ideal's never.
-        let best = sr
-            .structures
-            .iter()
-            .filter(|r| !is_reference(r))
-            .min_by(|x, y| x.metrics.iae.total_cmp(&y.metrics.iae))
-            .unwrap();
+        let best = best_realizable_iae(&sr);
         assert!(html.contains(&format!(
             "<td class=\"best\">{}</td>",
             cell(Some(best.metrics.iae))
