@@ -26,7 +26,7 @@ mod compensation;
 mod experiment;
 mod plausible;
 
-pub use experiment::{controller_request, experiment_schema, load_experiment};
+pub use experiment::{controller_request, experiment_schema, load_experiment, parse_experiment};
 
 /// Bad input: the message says which key, which constraint, and where (a front end reports it
 /// as bad input: exit code 2 on the command line).

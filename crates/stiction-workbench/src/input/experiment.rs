@@ -14,7 +14,7 @@ use crate::experiment::{
     Axis, Columns, DriveController, Experiment, FrictionKind, IdentifySpec, Method,
 };
 use crate::message::num;
-use crate::record::{DEFAULT_TIME_TOLERANCE, Record, RecordRequest};
+use crate::record::{DEFAULT_TIME_TOLERANCE, Record, RecordFormat, RecordRequest};
 use crate::units::{UnitSystem, Units};
 use stiction_identify::{default_decimation, default_lowpass_hz};
 
@@ -122,13 +122,49 @@ pub fn load_experiment(path: &Path) -> Result<Experiment, InputError> {
     let src = read_capped(path).map_err(|e| bad(format!("cannot read {label}: {e}")))?;
     let raw: RawExperiment =
         toml::from_str(&src).map_err(|e| bad(describe_toml_error(&label, &src, &e)))?;
-    convert(&raw, path).map_err(|e| {
+    let file = path.parent().map_or_else(
+        || raw.record.file.clone().into(),
+        |b| b.join(&raw.record.file),
+    );
+    let source = RecordSource::File(&file);
+    convert(&raw, path, source).map_err(|e| {
         if e.0.starts_with(&label) {
             e
         } else {
             bad(format!("{label}: {}", e.0))
         }
     })
+}
+
+/// An experiment from memory: the experiment file's text and its record's bytes (a CSV, or a
+/// MAT-file when `record_label` ends in `.mat`), checked as [`load_experiment`] checks files;
+/// nothing is read from the file system (a server's upload). `record.file` of the text is not
+/// opened; `label` and `record_label` name the two in messages.
+pub fn parse_experiment(
+    label: &str,
+    src: &str,
+    record_label: &str,
+    record: &[u8],
+) -> Result<Experiment, InputError> {
+    let raw: RawExperiment =
+        toml::from_str(src).map_err(|e| bad(describe_toml_error(label, src, &e)))?;
+    let source = RecordSource::Bytes {
+        label: record_label,
+        bytes: record,
+    };
+    convert(&raw, Path::new(label), source).map_err(|e| {
+        if e.0.starts_with(label) {
+            e
+        } else {
+            bad(format!("{label}: {}", e.0))
+        }
+    })
+}
+
+/// Where an experiment's record comes from: its file, or bytes in memory.
+enum RecordSource<'a> {
+    File(&'a Path),
+    Bytes { label: &'a str, bytes: &'a [u8] },
 }
 
 fn system_of(a: &RawAxis) -> Result<UnitSystem, InputError> {
@@ -141,7 +177,11 @@ fn system_of(a: &RawAxis) -> Result<UnitSystem, InputError> {
     )
 }
 
-fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
+fn convert(
+    raw: &RawExperiment,
+    path: &Path,
+    source: RecordSource<'_>,
+) -> Result<Experiment, InputError> {
     if raw.name.trim().is_empty() {
         return Err(bad("name must be non-empty, got \"\""));
     }
@@ -166,9 +206,6 @@ fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
         tol > 0.0 && tol <= 0.5,
         "in (0, 0.5] (relative to the sampling interval)",
     )?;
-    let file = path
-        .parent()
-        .map_or_else(|| r.file.clone().into(), |b| b.join(&r.file));
     let mut required = vec![r.position.as_str(), r.control.as_str()];
     required.extend(r.reference.as_deref());
     required.extend(r.injected.as_deref());
@@ -221,7 +258,17 @@ fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
         scalars: &vars,
         time_tolerance: tol,
     };
-    let record = Record::load(&file, &request).map_err(|e| bad(format!("record.file: {e}")))?;
+    let (record, sources) = match source {
+        RecordSource::File(file) => (
+            Record::load(file, &request),
+            vec![path.to_path_buf(), file.to_path_buf()],
+        ),
+        RecordSource::Bytes { label, bytes } => {
+            let format = RecordFormat::of(Path::new(label)).unwrap_or(RecordFormat::Csv);
+            (Record::parse(label, bytes, format, &request), Vec::new())
+        }
+    };
+    let record = record.map_err(|e| bad(format!("record.file: {e}")))?;
     let record = if scales.is_empty() {
         record
     } else {
@@ -395,7 +442,7 @@ fn convert(raw: &RawExperiment, path: &Path) -> Result<Experiment, InputError> {
         axis,
         controller,
         identify,
-        sources: vec![path.to_path_buf(), file],
+        sources,
     })
 }
 

@@ -1,0 +1,302 @@
+//! The work of a simulation request: every structure designed and run in parallel (the
+//! workbench's rayon pool), its trace reduced in the worker and dropped there, designs and runs
+//! remembered ([`crate::memo`]). Errors as the command line's `prepare` and `run_prepared` word
+//! and order them: the first bad input in structure order wins over any failed run.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use serde_json::{Value, json};
+use stiction_design::Design;
+use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, export};
+
+use crate::api::Deadline;
+use crate::error::ApiError;
+use crate::memo::Memo;
+use crate::traces::{self, Curves, Zoom};
+
+/// A design and its row of the design table.
+type Designed = Result<(Design, Value), ScenarioError>;
+
+/// What a finished run leaves: its metrics (as `metrics.json` has them) and its reduced curves.
+pub struct Outcome {
+    /// `{name, structure, metrics}`.
+    pub metrics: Value,
+    /// The whole run, reduced.
+    pub curves: Curves,
+    /// The zoom window, at full resolution where it fits.
+    pub zoom_curves: Curves,
+    /// The zoom window.
+    pub zoom: Zoom,
+}
+
+impl Outcome {
+    fn bytes(&self) -> usize {
+        // Seven arrays of 4 bytes per kept sample in each of the two curve sets, and the metrics.
+        28 * (self.curves.k.len() + self.zoom_curves.k.len()) + 4096
+    }
+}
+
+/// The remembered designs and runs of one server.
+pub struct Memory {
+    designs: Memo<Designed>,
+    runs: Memo<Outcome>,
+}
+
+impl Memory {
+    /// A memory of about `bytes` (a quarter for designs, the rest for runs).
+    pub fn new(bytes: usize) -> Self {
+        Memory {
+            designs: Memo::new(bytes / 4),
+            runs: Memo::new(bytes - bytes / 4),
+        }
+    }
+
+    /// `(entries, bytes, hits, misses)` of the designs and of the runs.
+    pub fn stats(&self) -> [(usize, usize, u64, u64); 2] {
+        [self.designs.stats(), self.runs.stats()]
+    }
+
+    /// Structure `i` of `sc` designed and checked for a run ([`Scenario::prepare`]) with its
+    /// design row.
+    fn design(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
+        self.designed(sc, i, true)
+    }
+
+    /// Structure `i` of `sc` designed and analysed as `stiction design` does
+    /// ([`Scenario::design`]: explicit gains with an unstable loop are shown, not refused).
+    pub fn analysed(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
+        self.designed(sc, i, false)
+    }
+
+    fn designed(&self, sc: &Scenario, i: usize, for_run: bool) -> Arc<Designed> {
+        let s = &sc.structures[i];
+        let key = format!(
+            "{for_run}\u{1}{:?}\u{1}{}\u{1}{:?}",
+            s.request, s.name, sc.units
+        );
+        if let Some(d) = self.designs.get(&key) {
+            return d;
+        }
+        let d = if for_run { sc.prepare(i) } else { sc.design(i) };
+        let d: Designed = d.map(|d| {
+            let row = export::design_json(&s.name, &d, &sc.units);
+            (d, row)
+        });
+        let d = Arc::new(d);
+        self.designs.put(key, d.clone(), 16 * 1024);
+        d
+    }
+
+    /// Structure `i`'s run with `design`, reduced to `points` per curve.
+    fn run(
+        &self,
+        sc: &Scenario,
+        i: usize,
+        design: &Design,
+        points: usize,
+    ) -> Result<Arc<Outcome>, ScenarioError> {
+        let key = run_key(sc, i, points);
+        if let Some(o) = self.runs.get(&key) {
+            return Ok(o);
+        }
+        let run = sc.run_design(i, design.clone())?;
+        let metrics = sc.checked_metrics(i, &run.trace)?;
+        let r = StructureResult { run, metrics };
+        let tr = &r.run.trace;
+        let zoom = traces::zoom(sc, tr);
+        let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
+        let o = Arc::new(Outcome {
+            metrics: export::metrics_json(&r),
+            curves: traces::curves(&r.run.structure, sc, tr, 0, tr.len(), points),
+            zoom_curves: traces::curves(&r.run.structure, sc, tr, lo, hi, points),
+            zoom,
+        });
+        // Only a finished run is remembered: a failure (the deadline among them) is not.
+        self.runs.put(key, o.clone(), o.bytes());
+        Ok(o)
+    }
+}
+
+/// Everything a run of structure `i` depends on, and the curve length: the drive, friction,
+/// engine (without the request's deadline), test, units, metrics settings and the structure.
+fn run_key(sc: &Scenario, i: usize, points: usize) -> String {
+    let mut engine = sc.engine;
+    engine.budget.deadline = None;
+    format!(
+        "{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{:?}\u{1}{points}",
+        sc.plant,
+        sc.friction,
+        engine,
+        sc.reference,
+        sc.duration,
+        sc.design_tm,
+        sc.mode,
+        sc.units,
+        sc.window_start,
+        sc.stick_speed,
+        sc.structures[i],
+    )
+}
+
+/// A scenario error as the workbench's `run` words it (`scenario "NAME": ...`).
+pub fn failure_of(sc: &Scenario, e: &ScenarioError) -> Failure {
+    let m = format!("scenario \"{}\": {e}", sc.name);
+    if e.is_input_error() {
+        Failure::Input(m)
+    } else {
+        Failure::Run(m)
+    }
+}
+
+/// Every structure of `sc` designed, then run by `run` (in parallel, a structure's run right
+/// after its design); the first design error in structure order, else the first run error.
+pub fn per_structure<T: Send>(
+    sc: &Scenario,
+    memory: &Memory,
+    run: &(dyn Fn(usize, &Design) -> Result<T, ScenarioError> + Sync),
+) -> Result<Vec<(Arc<Designed>, T)>, Failure> {
+    let done: Vec<(Arc<Designed>, Option<Result<T, ScenarioError>>)> = (0..sc.structures.len())
+        .into_par_iter()
+        .map(|i| {
+            let d = memory.design(sc, i);
+            let r = match d.as_ref() {
+                Ok((design, _)) => Some(run(i, design)),
+                Err(_) => None,
+            };
+            (d, r)
+        })
+        .collect();
+    if let Some(e) = done.iter().find_map(|(d, _)| d.as_ref().as_ref().err()) {
+        return Err(failure_of(sc, e));
+    }
+    let mut out = Vec::with_capacity(done.len());
+    for (d, r) in done {
+        match r {
+            Some(Ok(t)) => out.push((d, t)),
+            Some(Err(e)) => return Err(failure_of(sc, &e)),
+            None => return Err(Failure::Run("internal: a design is missing".into())),
+        }
+    }
+    Ok(out)
+}
+
+#[derive(Serialize)]
+struct Simulated<'a> {
+    scenario: &'a str,
+    mode: &'static str,
+    duration: f64,
+    window_start: f64,
+    sample_time: f64,
+    samples: usize,
+    headline: &'a str,
+    units: Value,
+    design: Vec<&'a Value>,
+    metrics: Vec<&'a Value>,
+    traces: Vec<&'a Curves>,
+    zoom: ZoomCurves<'a>,
+}
+
+#[derive(Serialize)]
+struct ZoomCurves<'a> {
+    #[serde(flatten)]
+    window: &'a Zoom,
+    traces: Vec<&'a Curves>,
+}
+
+/// Unit names of a scenario's results (`p.u.` in per-unit).
+pub fn units_json(sc: &Scenario) -> Value {
+    let u = &sc.units;
+    if u.is_per_unit() {
+        return json!({"position": "p.u.", "speed": "p.u.", "torque": "p.u.", "per_unit": true});
+    }
+    json!({
+        "position": u.position_unit(), "speed": u.speed_unit(), "torque": u.torque_unit(),
+        "per_unit": false,
+    })
+}
+
+/// Samples of one run of `sc`.
+pub fn samples(sc: &Scenario) -> u64 {
+    (sc.duration / sc.engine.sample_time).ceil() as u64 + 1
+}
+
+impl Memory {
+    /// The simulation of `sc` as the page draws it: design rows, metrics, reduced traces and
+    /// the zoom, as JSON. `map` turns a workbench failure into the answer's error.
+    pub fn simulate(
+        &self,
+        mut sc: Scenario,
+        points: usize,
+        deadline: Deadline,
+        map: &dyn Fn(Failure, &Scenario) -> ApiError,
+    ) -> Result<Vec<u8>, ApiError> {
+        sc.engine.budget.deadline = Some(deadline.at);
+        let done = per_structure(&sc, self, &|i, d| self.run(&sc, i, d, points))
+            .map_err(|f| map(f, &sc))?;
+        let rows: Vec<&Value> = done
+            .iter()
+            .filter_map(|(d, _)| d.as_ref().as_ref().ok().map(|(_, row)| row))
+            .collect();
+        let outcomes: Vec<&Outcome> = done.iter().map(|(_, o)| o.as_ref()).collect();
+        let zoom = outcomes.first().map(|o| o.zoom.clone()).unwrap_or(Zoom {
+            t0: 0.0,
+            t1: sc.duration,
+            title: String::new(),
+        });
+        let body = Simulated {
+            scenario: &sc.name,
+            mode: export::mode_name(&sc),
+            duration: sc.duration,
+            window_start: sc.window_start,
+            sample_time: sc.engine.sample_time,
+            samples: samples(&sc) as usize,
+            headline: &sc.headline,
+            units: units_json(&sc),
+            design: rows,
+            metrics: outcomes.iter().map(|o| &o.metrics).collect(),
+            traces: outcomes.iter().map(|o| &o.curves).collect(),
+            zoom: ZoomCurves {
+                window: &zoom,
+                traces: outcomes.iter().map(|o| &o.zoom_curves).collect(),
+            },
+        };
+        serde_json::to_vec(&body).map_err(|e| ApiError::Internal {
+            message: format!("cannot write the answer: {e}"),
+        })
+    }
+
+    /// Every structure's CSV (the command line's columns and units) in one file, a first
+    /// column naming the structure. Runs are not remembered here (their rows are the answer).
+    pub fn csv(
+        &self,
+        mut sc: Scenario,
+        deadline: Deadline,
+        map: &dyn Fn(Failure, &Scenario) -> ApiError,
+    ) -> Result<Vec<u8>, ApiError> {
+        sc.engine.budget.deadline = Some(deadline.at);
+        let rows = |i: usize, d: &Design| -> Result<Vec<u8>, ScenarioError> {
+            let run = sc.run_design(i, d.clone())?;
+            let metrics = sc.checked_metrics(i, &run.trace)?;
+            let r = StructureResult { run, metrics };
+            let text = export::csv(&sc, &r);
+            let name = r.run.structure.replace('"', "\"\"");
+            let mut out = Vec::with_capacity(text.len() + r.run.trace.len() * (name.len() + 3));
+            for line in text.lines().skip(1) {
+                out.extend_from_slice(b"\"");
+                out.extend_from_slice(name.as_bytes());
+                out.extend_from_slice(b"\",");
+                out.extend_from_slice(line.as_bytes());
+                out.push(b'\n');
+            }
+            Ok(out)
+        };
+        let done = per_structure(&sc, self, &rows).map_err(|f| map(f, &sc))?;
+        let mut out = format!("structure,{}\n", export::csv_header(&sc)).into_bytes();
+        for (_, b) in done {
+            out.extend_from_slice(&b);
+        }
+        Ok(out)
+    }
+}
