@@ -245,14 +245,21 @@ fn failure(f: Failure, sc: &[Scenario], deadline: Deadline) -> ApiError {
     }
 }
 
-/// `structure[i]` for a message naming `structure "NAME"` (a design error), by its place.
+/// `structure[i]` for a message naming `structure "NAME"` (a design error), by its place, with
+/// the key the message names after it in backquotes (`te`).
 fn structure_key(m: &str, scenarios: &[Scenario]) -> Option<String> {
-    let name = m.split("structure \"").nth(1)?.split('"').next()?;
-    scenarios.iter().find_map(|sc| {
-        sc.structures
-            .iter()
-            .position(|s| s.name == name)
-            .map(|i| format!("structure[{}]", i + 1))
+    let rest = m.split("structure \"").nth(1)?;
+    let name = rest.split('"').next()?;
+    let i = scenarios
+        .iter()
+        .find_map(|sc| sc.structures.iter().position(|s| s.name == name))?;
+    let key = rest
+        .split('`')
+        .nth(1)
+        .filter(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+    Some(match key {
+        Some(k) => format!("structure[{}].{k}", i + 1),
+        None => format!("structure[{}]", i + 1),
     })
 }
 
@@ -291,6 +298,7 @@ pub async fn limits(State(st): State<AppState>) -> Response {
     let l = st.limits();
     let body = json!({
         "max_body_bytes": l.max_body_bytes,
+        "max_replay_bytes": l.max_replay_bytes,
         "max_samples": l.max_samples,
         "max_csv_samples": l.max_csv_samples,
         "time_limit_s": l.time_limit.as_secs_f64(),
@@ -392,6 +400,7 @@ async fn run_endpoint(
     check_samples(std::slice::from_ref(&sc), &limits)?;
     let state = st.clone();
     if !csv {
+        let t0 = Instant::now();
         let b = st
             .run(move |d| {
                 state.0.memory.simulate(sc, points, d, &|f, sc| {
@@ -399,7 +408,13 @@ async fn run_endpoint(
                 })
             })
             .await?;
-        return Ok(json_response(StatusCode::OK, b));
+        let mut r = json_response(StatusCode::OK, b);
+        // The time is a header, not part of the body: the same input gives the same body.
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        if let Ok(v) = HeaderValue::from_str(&format!("work;dur={ms:.2}")) {
+            r.headers_mut().insert("server-timing", v);
+        }
+        return Ok(r);
     }
     let per = work::samples(&sc);
     let total = per.saturating_mul(sc.structures.len() as u64);
@@ -658,7 +673,7 @@ struct ReplayCurves {
 pub async fn replay(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
         let limits = st.limits().clone();
-        let bytes = read_body(&headers, body, limits.max_body_bytes).await?;
+        let bytes = read_body(&headers, body, limits.max_replay_bytes).await?;
         if intake::format_of(&headers)? != Format::Json {
             return Err(ApiError::UnsupportedMediaType {
                 got: "a TOML body (POST /api/replay takes application/json: {\"experiment\", \

@@ -233,7 +233,8 @@ pub fn key_of(message: &str) -> Option<String> {
         .and_then(|r| r.strip_prefix(": "))
         .unwrap_or(message);
     let first = rest.split([' ', ':', ',']).next().unwrap_or_default();
-    if is_key(first) && rest.len() > first.len() {
+    let table = first.split(['.', '[']).next().unwrap_or_default();
+    if is_key(first) && rest.len() > first.len() && TOP_KEYS.contains(&table) {
         return Some(first.to_string());
     }
     if rest.starts_with('[') {
@@ -248,6 +249,23 @@ pub fn key_of(message: &str) -> Option<String> {
         .filter(|k| is_key(k))
         .map(str::to_string)
 }
+
+/// The top-level keys and tables of a scenario: a message's first word is a key when it starts
+/// with one of them.
+const TOP_KEYS: [&str; 12] = [
+    "name",
+    "duration",
+    "description",
+    "model",
+    "drive",
+    "friction",
+    "reference",
+    "load",
+    "cogging",
+    "metrics",
+    "units",
+    "structure",
+];
 
 /// `drive.tm`, `structure[2].te`, `name`: lower-case words, digits, `_`, `.`, `[n]`.
 fn is_key(s: &str) -> bool {

@@ -28,6 +28,8 @@ pub use error::ApiError;
 pub struct Limits {
     /// Largest request body, bytes (413 past it).
     pub max_body_bytes: usize,
+    /// Largest body of `POST /api/replay`, which carries a lab record, bytes (413 past it).
+    pub max_replay_bytes: usize,
     /// Most samples one request may simulate: `duration / sample_time + 1` summed over every
     /// structure of every scenario (422 past it).
     pub max_samples: u64,
@@ -53,6 +55,7 @@ impl Default for Limits {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         Limits {
             max_body_bytes: 1 << 20,
+            max_replay_bytes: 8 << 20,
             max_samples: 2_000_000,
             max_csv_samples: 200_000,
             time_limit: Duration::from_secs(10),

@@ -129,6 +129,17 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// The interactive workbench in a browser: an HTTP server with the page and its JSON API
+    /// (see the README's "stiction serve"); prints the address, runs until Ctrl-C.
+    #[command(after_help = "Examples:\n  stiction serve\n  stiction serve --port 0   # a free port")]
+    Serve {
+        /// Port (0: a free one, printed).
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+        /// Address to listen on: loopback unless another is asked for.
+        #[arg(long, default_value = "127.0.0.1")]
+        bind: std::net::IpAddr,
+    },
     /// Print the JSON Schema of the scenario format (for editors: see the README).
     #[command(after_help = "Example:\n  stiction schema > stiction.schema.json")]
     Schema {
@@ -160,6 +171,7 @@ fn main() -> ExitCode {
             out,
             force,
         }) => lab::identify(&experiment, validate.as_deref(), &out, force).and_then(|s| print(&s)),
+        Some(Command::Serve { port, bind }) => serve(bind, port),
         Some(Command::Schema { experiment }) => serde_json::to_string_pretty(&if experiment {
             input::experiment_schema()
         } else {
@@ -175,6 +187,14 @@ fn main() -> ExitCode {
             ExitCode::from(f.code() as u8)
         }
     }
+}
+
+fn serve(bind: std::net::IpAddr, port: u16) -> Result<(), Failure> {
+    let limits = stiction_server::Limits::default();
+    stiction_server::serve_blocking(bind, port, limits, |addr| {
+        let _ = print(&format!("stiction serve: http://{addr}/ (Ctrl-C stops it)\n"));
+    })
+    .map_err(|e| Failure::Run(e.to_string()))
 }
 
 fn print(s: &str) -> Result<(), Failure> {
