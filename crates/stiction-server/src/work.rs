@@ -157,7 +157,8 @@ pub fn per_structure<T: Send>(
     memory: &Memory,
     run: &(dyn Fn(usize, &Design) -> Result<T, ScenarioError> + Sync),
 ) -> Result<Vec<(Arc<Designed>, T)>, Failure> {
-    let done: Vec<(Arc<Designed>, Option<Result<T, ScenarioError>>)> = (0..sc.structures.len())
+    type Done<T> = (Arc<Designed>, Option<Result<T, ScenarioError>>);
+    let done: Vec<Done<T>> = (0..sc.structures.len())
         .into_par_iter()
         .map(|i| {
             let d = memory.design(sc, i);

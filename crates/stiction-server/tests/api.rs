@@ -113,10 +113,12 @@ async fn routes_answer_and_match_the_openapi_document() {
     assert_eq!(a.error().0, "method_not_allowed");
     let a = call(&app, "GET", "/", None, Body::empty()).await;
     assert!(String::from_utf8_lossy(&a.body).contains("app.js"));
-    assert!(a.headers["content-security-policy"]
-        .to_str()
-        .unwrap()
-        .contains("default-src 'self'"));
+    assert!(
+        a.headers["content-security-policy"]
+            .to_str()
+            .unwrap()
+            .contains("default-src 'self'")
+    );
 }
 
 /// Every built-in scenario simulates; the body is the same whether the work was done or
@@ -129,15 +131,28 @@ async fn builtin_scenarios_simulate_deterministically() {
     assert_eq!(list.len(), study::FILES.len());
     for (file, src) in study::FILES {
         let a = toml(&app, "/api/simulate", src).await;
-        assert_eq!(a.status, StatusCode::OK, "{file}: {}", String::from_utf8_lossy(&a.body));
-        assert!(a.headers["server-timing"].to_str().unwrap().starts_with("work;dur="));
+        assert_eq!(
+            a.status,
+            StatusCode::OK,
+            "{file}: {}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert!(
+            a.headers["server-timing"]
+                .to_str()
+                .unwrap()
+                .starts_with("work;dur=")
+        );
         let v = a.json();
         let n = v["design"].as_array().unwrap().len();
         assert!(n >= 2, "{file}");
         assert_eq!(v["traces"].as_array().unwrap().len(), n);
         assert_eq!(v["metrics"].as_array().unwrap().len(), n);
         let sc = input::parse(file, src, None).unwrap();
-        assert_eq!(v["samples"], (sc.duration / sc.engine.sample_time).ceil() as u64 + 1);
+        assert_eq!(
+            v["samples"],
+            (sc.duration / sc.engine.sample_time).ceil() as u64 + 1
+        );
         for t in v["traces"].as_array().unwrap() {
             let k = t["k"].as_array().unwrap();
             assert!(k.len() <= Limits::default().default_points);
@@ -194,7 +209,11 @@ async fn bad_input_has_the_command_lines_message_and_key() {
             StatusCode::BAD_REQUEST,
             Some("drve"),
         ),
-        ("name = \"x\"\nduration = [1\n", StatusCode::BAD_REQUEST, None),
+        (
+            "name = \"x\"\nduration = [1\n",
+            StatusCode::BAD_REQUEST,
+            None,
+        ),
         (
             "name = \"x\"\nduration = \"long\"\n[reference]\namplitude = 1\n",
             StatusCode::BAD_REQUEST,
@@ -233,12 +252,19 @@ async fn bad_input_has_the_command_lines_message_and_key() {
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
     let (kind, message, key) = a.error();
     assert_eq!(kind, "bad_input");
-    assert!(message.contains("design impossible") && message.contains("`te` = 10"), "{message}");
+    assert!(
+        message.contains("design impossible") && message.contains("`te` = 10"),
+        "{message}"
+    );
     assert_eq!(key, "structure[2].te");
     // The query: only `points`, in its range.
     let a = toml(&app, "/api/simulate?points=3", SMALL).await;
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
-    assert!(a.error().1.contains("points must be an integer in [12, 20000]"));
+    assert!(
+        a.error()
+            .1
+            .contains("points must be an integer in [12, 20000]")
+    );
     let a = toml(&app, "/api/simulate?pionts=300", SMALL).await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
     // Neither TOML nor JSON.
@@ -277,7 +303,12 @@ async fn file_references_are_refused() {
         ),
     ];
     for (src, key) in &cases {
-        for path in ["/api/simulate", "/api/design", "/api/scenario", "/api/simulate/csv"] {
+        for path in [
+            "/api/simulate",
+            "/api/design",
+            "/api/scenario",
+            "/api/simulate/csv",
+        ] {
             let a = toml(&app, path, src.clone()).await;
             assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{path}: {src}");
             let (kind, message, k) = a.error();
@@ -306,7 +337,11 @@ fn the_file_guard_covers_every_file_key_of_the_format() {
         .map(|(n, _)| n.as_str())
         .collect();
     with_file.sort();
-    assert_eq!(with_file, ["RawSignal"], "the definitions with a `file` key");
+    assert_eq!(
+        with_file,
+        ["RawSignal"],
+        "the definitions with a `file` key"
+    );
     let mut signal_at: Vec<String> = Vec::new();
     for (k, p) in schema["properties"].as_object().unwrap() {
         if refers(p, "RawSignal") {
@@ -367,7 +402,10 @@ async fn request_limits_answer_with_their_numbers() {
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
     let (_, m, key) = a.error();
     assert_eq!(key, "duration");
-    assert!(m.contains("7 structures x 1000001 samples = 7000007 samples"), "{m}");
+    assert!(
+        m.contains("7 structures x 1000001 samples = 7000007 samples"),
+        "{m}"
+    );
     assert!(m.contains("limit of 2000000"), "{m}");
     // Nesting, in both forms.
     let deep_json = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
@@ -377,7 +415,11 @@ async fn request_limits_answer_with_their_numbers() {
     let deep_toml = format!("name = \"x\"\na = {}", "[".repeat(200_000));
     let a = toml(&app, "/api/simulate", deep_toml).await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
-    let deep_compare = format!("{{\"scenarios\": {}{}}}", "[".repeat(50_000), "]".repeat(50_000));
+    let deep_compare = format!(
+        "{{\"scenarios\": {}{}}}",
+        "[".repeat(50_000),
+        "]".repeat(50_000)
+    );
     let a = post(&app, "/api/compare", "application/json", deep_compare).await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
     // Huge and odd numbers.
@@ -395,19 +437,44 @@ async fn request_limits_answer_with_their_numbers() {
         );
         assert_eq!(a.error().0, "bad_input");
     }
-    let a = post(&app, "/api/simulate", "application/json", r#"{"name": "x", "duration": 1e999}"#).await;
+    let a = post(
+        &app,
+        "/api/simulate",
+        "application/json",
+        r#"{"name": "x", "duration": 1e999}"#,
+    )
+    .await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
     // Not UTF-8, empty, not a table.
-    let a = call(&app, "POST", "/api/design", Some("application/toml"), Body::from(vec![0xff, 0xfe, 0x00])).await;
+    let a = call(
+        &app,
+        "POST",
+        "/api/design",
+        Some("application/toml"),
+        Body::from(vec![0xff, 0xfe, 0x00]),
+    )
+    .await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
     for body in ["", "[1, 2]", "\"text\"", "null"] {
         let a = post(&app, "/api/simulate", "application/json", body).await;
         assert_eq!(a.status, StatusCode::BAD_REQUEST, "{body:?}");
     }
-    let a = post(&app, "/api/compare", "application/json", r#"{"scenarios": [{"builtin": "nope.toml"}]}"#).await;
+    let a = post(
+        &app,
+        "/api/compare",
+        "application/json",
+        r#"{"scenarios": [{"builtin": "nope.toml"}]}"#,
+    )
+    .await;
     assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
     assert!(a.error().1.contains("low-speed.toml"));
-    let a = post(&app, "/api/replay", "application/json", r#"{"experiment": 1}"#).await;
+    let a = post(
+        &app,
+        "/api/replay",
+        "application/json",
+        r#"{"experiment": 1}"#,
+    )
+    .await;
     assert_eq!(a.status, StatusCode::BAD_REQUEST);
 }
 
@@ -458,7 +525,10 @@ async fn time_limit_and_busy_are_503() {
     assert_eq!(second.status, StatusCode::SERVICE_UNAVAILABLE);
     let (kind, message, _) = second.error();
     assert_eq!(kind, "busy");
-    assert!(message.contains("1 runs in progress and 0 waiting"), "{message}");
+    assert!(
+        message.contains("1 runs in progress and 0 waiting"),
+        "{message}"
+    );
     assert_eq!(second.headers["retry-after"], "1");
     let first = first.await.unwrap();
     assert_eq!(first.status, StatusCode::SERVICE_UNAVAILABLE);
@@ -476,12 +546,20 @@ async fn csv_has_every_sample_of_every_structure() {
     let app = router(Limits::default());
     let a = toml(&app, "/api/simulate/csv", SMALL).await;
     assert_eq!(a.status, StatusCode::OK);
-    assert!(a.headers["content-disposition"].to_str().unwrap().contains("small.csv"));
+    assert!(
+        a.headers["content-disposition"]
+            .to_str()
+            .unwrap()
+            .contains("small.csv")
+    );
     let text = String::from_utf8(a.body).unwrap();
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        format!("structure,{}", stiction_workbench::export::CSV_COLUMNS.join(","))
+        format!(
+            "structure,{}",
+            stiction_workbench::export::CSV_COLUMNS.join(",")
+        )
     );
     // 7 structures x (0.2 s / 1 ms + 1) samples.
     assert_eq!(lines.count(), 7 * 201);
@@ -507,7 +585,12 @@ async fn scenario_forms_and_compare() {
         {"json": v["scenario"]},
     ]});
     let a = post(&app, "/api/compare", "application/json", req.to_string()).await;
-    assert_eq!(a.status, StatusCode::OK, "{}", String::from_utf8_lossy(&a.body));
+    assert_eq!(
+        a.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&a.body)
+    );
     let c = a.json();
     assert_eq!(c["scenarios"].as_array().unwrap().len(), 3);
     assert_eq!(c["table"]["columns"][0]["headline"], "speed_ripple_rms");
@@ -530,7 +613,12 @@ async fn replay_from_memory_is_the_command_lines() {
         "points": 500,
     });
     let a = post(&app, "/api/replay", "application/json", req.to_string()).await;
-    assert_eq!(a.status, StatusCode::OK, "{}", String::from_utf8_lossy(&a.body));
+    assert_eq!(
+        a.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&a.body)
+    );
     let v = a.json();
     let exp = input::load_experiment(std::path::Path::new(&format!("{dir}/run1.toml"))).unwrap();
     let model = input::load_model(std::path::Path::new(&format!("{dir}/true-model.toml"))).unwrap();

@@ -131,7 +131,9 @@ enum Command {
     },
     /// The interactive workbench in a browser: an HTTP server with the page and its JSON API
     /// (see the README's "stiction serve"); prints the address, runs until Ctrl-C.
-    #[command(after_help = "Examples:\n  stiction serve\n  stiction serve --port 0   # a free port")]
+    #[command(
+        after_help = "Examples:\n  stiction serve\n  stiction serve --port 0   # a free port"
+    )]
     Serve {
         /// Port (0: a free one, printed).
         #[arg(long, default_value_t = 8080)]
@@ -192,7 +194,9 @@ fn main() -> ExitCode {
 fn serve(bind: std::net::IpAddr, port: u16) -> Result<(), Failure> {
     let limits = stiction_server::Limits::default();
     stiction_server::serve_blocking(bind, port, limits, |addr| {
-        let _ = print(&format!("stiction serve: http://{addr}/ (Ctrl-C stops it)\n"));
+        let _ = print(&format!(
+            "stiction serve: http://{addr}/ (Ctrl-C stops it)\n"
+        ));
     })
     .map_err(|e| Failure::Run(e.to_string()))
 }
