@@ -1,0 +1,261 @@
+//! The page in headless Chromium, driven over WebDriver (Debian's chromium-driver): it loads and
+//! draws, a slider moved with the keyboard changes the design table, a plot and the address, an
+//! uploaded scenario with an error shows the server's message, the console has no error, and a
+//! screenshot is saved. Skipped (and said so) without Chromium and its driver, unless
+//! `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a failure.
+
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use fantoccini::{ClientBuilder, Locator, key::Key};
+use http_body_util::{BodyExt, Full};
+use hyper::body::Bytes;
+use hyper_util::client::legacy::Client as HttpClient;
+use hyper_util::client::legacy::connect::HttpConnector;
+use hyper_util::rt::TokioExecutor;
+use serde_json::{Value, json};
+use stiction_server::{Limits, Server};
+
+fn find(env: &str, candidates: &[&str]) -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os(env) {
+        return Some(PathBuf::from(p));
+    }
+    candidates.iter().map(PathBuf::from).find(|p| p.is_file())
+}
+
+/// Ends the driver when the test ends, whatever happens.
+struct Driver(Child);
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind((Ipv4Addr::LOCALHOST, 0))
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free loopback port")
+}
+
+async fn until<T, F, Fut>(what: &str, timeout: Duration, mut f: F) -> T
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Option<T>>,
+{
+    let end = Instant::now() + timeout;
+    loop {
+        if let Some(v) = f().await {
+            return v;
+        }
+        assert!(Instant::now() < end, "timed out waiting for {what}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
+    let browser = find(
+        "STICTION_CHROMIUM",
+        &["/usr/bin/chromium", "/usr/bin/chromium-browser"],
+    );
+    let driver = find("STICTION_CHROMEDRIVER", &["/usr/bin/chromedriver"]);
+    let (Some(browser), Some(driver)) = (browser, driver) else {
+        assert!(
+            std::env::var_os("STICTION_REQUIRE_BROWSER").is_none(),
+            "STICTION_REQUIRE_BROWSER is set but chromium or chromedriver was not found"
+        );
+        eprintln!(
+            "browser check skipped: no chromium or chromedriver (install Debian's chromium and \
+             chromium-driver to run it)"
+        );
+        return;
+    };
+    let server = Server::bind(IpAddr::V4(Ipv4Addr::LOCALHOST), 0, Limits::default())
+        .await
+        .unwrap();
+    let addr: SocketAddr = server.local_addr().unwrap();
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let serving = tokio::spawn(server.run_until(async {
+        let _ = stopped.await;
+    }));
+
+    let port = free_port();
+    let _driver = Driver(
+        Command::new(&driver)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver starts"),
+    );
+    let profile = tempfile::tempdir().unwrap();
+    let caps: serde_json::Map<String, Value> = serde_json::from_value(json!({
+        "goog:chromeOptions": {
+            "binary": browser,
+            "args": [
+                "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--window-size=1400,1000",
+                format!("--user-data-dir={}", profile.path().display()),
+            ],
+        },
+        "goog:loggingPrefs": {"browser": "ALL"},
+    }))
+    .unwrap();
+    let webdriver = format!("http://127.0.0.1:{port}");
+    let mut builder = ClientBuilder::new(HttpConnector::new());
+    builder.capabilities(caps);
+    let c = until("chromedriver", Duration::from_secs(20), || async {
+        builder.connect(&webdriver).await.ok()
+    })
+    .await;
+
+    c.goto(&format!("http://{addr}/#s=low-speed.toml"))
+        .await
+        .unwrap();
+    // Loaded: seven design rows and the plots drawn.
+    let design_text = |c: &fantoccini::Client| {
+        let c = c.clone();
+        async move {
+            let rows = c.find_all(Locator::Css("#design tbody tr")).await.ok()?;
+            if rows.len() != 7 {
+                return None;
+            }
+            c.find(Locator::Css("#design"))
+                .await
+                .ok()?
+                .text()
+                .await
+                .ok()
+        }
+    };
+    let before = until("the design table", Duration::from_secs(30), || {
+        design_text(&c)
+    })
+    .await;
+    let plot_points = |c: &fantoccini::Client| {
+        let c = c.clone();
+        async move {
+            c.find(Locator::Css("svg[data-panel=output] polyline.curve"))
+                .await
+                .ok()?
+                .attr("points")
+                .await
+                .ok()?
+        }
+    };
+    let points_before = until("a response curve", Duration::from_secs(10), || {
+        plot_points(&c)
+    })
+    .await;
+    assert!(points_before.split(' ').count() > 100, "the curve is drawn");
+    let poles = c.find_all(Locator::Css("#poles path.pole")).await.unwrap();
+    assert!(poles.len() >= 7 * 3, "{} poles drawn", poles.len());
+
+    // Move the TM slider with the keyboard, as a person would.
+    let slider = c
+        .find(Locator::Css("[data-key='drive.tm'] input[type=range]"))
+        .await
+        .unwrap();
+    for _ in 0..30 {
+        slider.send_keys(&Key::Right.to_string()).await.unwrap();
+    }
+    let after = until("a new design table", Duration::from_secs(30), || {
+        let c = c.clone();
+        let before = before.clone();
+        async move { design_text(&c).await.filter(|t| *t != before) }
+    })
+    .await;
+    assert_ne!(after, before);
+    let points_after = until("a new response curve", Duration::from_secs(30), || {
+        let c = c.clone();
+        let old = points_before.clone();
+        async move { plot_points(&c).await.filter(|p| *p != old) }
+    })
+    .await;
+    assert_ne!(points_after, points_before);
+    let url = c.current_url().await.unwrap();
+    assert!(
+        url.fragment().unwrap_or_default().contains("drive.tm="),
+        "the state is in the address: {url}"
+    );
+    let tm: f64 = slider
+        .prop("value")
+        .await
+        .unwrap()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(tm > 0.0);
+
+    // Upload a scenario with a bad value: the server's message appears, its control is marked.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"bad\"\nduration = 1\n[drive]\ntm = -1\n[reference]\namplitude = 0.001\n",
+    )
+    .unwrap();
+    c.find(Locator::Id("upload"))
+        .await
+        .unwrap()
+        .send_keys(&bad.display().to_string())
+        .await
+        .unwrap();
+    let message = until("the upload's error", Duration::from_secs(20), || {
+        let c = c.clone();
+        async move {
+            let e = c.find(Locator::Id("error")).await.ok()?;
+            let t = e.text().await.ok()?;
+            t.contains("drive.tm must be > 0").then_some(t)
+        }
+    })
+    .await;
+    assert!(message.contains("bad.toml"), "{message}");
+
+    // No console error on the way (a 4xx the page asked for is not one: the upload's 422 is
+    // logged by Chromium as a failed resource, so those are told apart by their text).
+    let session = c.session_id().await.unwrap().unwrap();
+    let http: HttpClient<_, Full<Bytes>> = HttpClient::builder(TokioExecutor::new()).build_http();
+    let req = hyper::Request::post(format!("{webdriver}/session/{session}/se/log"))
+        .header("content-type", "application/json")
+        .body(Full::new(Bytes::from(r#"{"type":"browser"}"#)))
+        .unwrap();
+    let logs = http
+        .request(req)
+        .await
+        .unwrap()
+        .into_body()
+        .collect()
+        .await
+        .unwrap();
+    let logs: Value = serde_json::from_slice(&logs.to_bytes()).unwrap();
+    let errors: Vec<&Value> = logs["value"]
+        .as_array()
+        .map(|a| a.iter().collect::<Vec<_>>())
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|e| e["level"] == "SEVERE")
+        .filter(|e| {
+            !e["message"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("status of 422")
+        })
+        .collect();
+    assert!(errors.is_empty(), "console errors: {errors:?}");
+
+    let png = c.screenshot().await.unwrap();
+    let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("stiction-serve-page.png");
+    std::fs::write(&shot, &png).unwrap();
+    eprintln!("screenshot: {}", shot.display());
+    assert!(png.len() > 10_000);
+
+    c.close().await.unwrap();
+    let _ = stop.send(());
+    serving.await.unwrap().unwrap();
+}
