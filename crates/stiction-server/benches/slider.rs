@@ -1,13 +1,22 @@
-//! Server time of one slider change: `POST /api/simulate` of a built-in scenario (low-speed.toml:
-//! 7 structures, 2 s at 2 ms), through the whole service (body, parse, design, runs, metrics,
-//! reduced traces, JSON) with tower's `oneshot`, and the design alone.
+//! Server time of one slider change on low-speed.toml (7 structures, 2 s at 2 ms): `POST
+//! /api/simulate` through the whole service (body, parse, design, runs, metrics, reduced traces,
+//! JSON) with tower's `oneshot`, for each kind of change the page sends:
+//!
+//! - a drive key (`drive.tm`): every design and every run redone;
+//! - a friction key (`friction.coulomb`): the designs remembered, every run redone;
+//! - one structure's key (`te` of B/difference): one design and one run redone;
+//! - a value seen before (dragging back): everything remembered;
+//!
+//! and `POST /api/design` after a drive change. Every changing value is new, so nothing is
+//! remembered that a real drag would not have.
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use tower::ServiceExt;
+use std::cell::Cell;
 
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
+use criterion::{Criterion, criterion_group, criterion_main};
 use stiction_server::{Limits, router};
+use tower::ServiceExt;
 
 fn source(file: &str) -> &'static str {
     stiction_workbench::study::FILES
@@ -17,11 +26,25 @@ fn source(file: &str) -> &'static str {
         .expect("a built-in scenario")
 }
 
-fn post(path: &str, body: String) -> Request<Body> {
-    Request::post(path)
-        .header("content-type", "application/toml")
-        .body(Body::from(body))
-        .expect("a request")
+/// low-speed.toml with its seven structures listed, as the page sends it once one is edited.
+fn listed(base: &str, te: Option<f64>) -> String {
+    let mut s = base.to_string();
+    let b = |e: &str| format!("kind = \"acceleration-feedback\"\nestimator = \"{e}\"\n");
+    for (name, kind) in [
+        ("A", "kind = \"standard\"\n".to_string()),
+        ("B/ideal", b("ideal")),
+        ("B/difference", b("difference")),
+        ("B/filtered-difference", b("filtered")),
+        ("B/double-derivative", b("double-derivative")),
+        ("B/observer", b("observer")),
+        ("C", "kind = \"disturbance-observer\"\n".to_string()),
+    ] {
+        s.push_str(&format!("\n[[structure]]\nname = \"{name}\"\n{kind}"));
+        if let (Some(te), "B/difference") = (te, name) {
+            s.push_str(&format!("te = {te}\n"));
+        }
+    }
+    s
 }
 
 fn bench(c: &mut Criterion) {
@@ -31,24 +54,57 @@ fn bench(c: &mut Criterion) {
         .expect("a runtime");
     let app = router(Limits::default());
     let base = source("low-speed.toml");
-    let mut g = c.benchmark_group("slider");
-    g.sample_size(50);
-    for (name, path) in [
-        ("simulate low-speed.toml", "/api/simulate"),
-        ("design low-speed.toml", "/api/design"),
-    ] {
-        let mut i = 0u32;
-        g.bench_function(name, |b| {
+    assert!(base.contains("tm = 0.1\n") && base.contains("coulomb = 0.07\n"));
+    let i = Cell::new(0u64);
+    let next = || {
+        i.set(i.get() + 1);
+        i.get() as f64
+    };
+    type Change<'a> = (&'a str, &'a str, Box<dyn Fn() -> String + 'a>);
+    let cases: Vec<Change> = vec![
+        (
+            "drive key (all redone)",
+            "/api/simulate",
+            Box::new(|| base.replace("tm = 0.1\n", &format!("tm = {}\n", 0.1 + 1e-7 * next()))),
+        ),
+        (
+            "friction key (runs redone)",
+            "/api/simulate",
+            Box::new(|| {
+                base.replace(
+                    "coulomb = 0.07\n",
+                    &format!("coulomb = {}\n", 0.07 - 1e-8 * next()),
+                )
+            }),
+        ),
+        (
+            "one structure's te (one redone)",
+            "/api/simulate",
+            Box::new(|| listed(base, Some(0.008 + 1e-9 * next()))),
+        ),
+        (
+            "value seen before (all remembered)",
+            "/api/simulate",
+            Box::new(|| listed(base, Some(0.008))),
+        ),
+        (
+            "design only, drive key",
+            "/api/design",
+            Box::new(|| base.replace("tm = 0.1\n", &format!("tm = {}\n", 0.2 + 1e-7 * next()))),
+        ),
+    ];
+    let mut g = c.benchmark_group("slider low-speed.toml");
+    g.sample_size(30);
+    for (name, path, body) in &cases {
+        g.bench_function(*name, |b| {
             b.to_async(&rt).iter(|| {
-                // A slider change: a new Tm every time, as the page sends it.
-                i += 1;
-                let body = base.replace(
-                    "tm = 0.1",
-                    &format!("tm = {}", 0.1 + 1e-4 * f64::from(i % 50)),
-                );
+                let req = Request::post(*path)
+                    .header("content-type", "application/toml")
+                    .body(Body::from(body()))
+                    .expect("a request");
                 let app = app.clone();
                 async move {
-                    let r = app.oneshot(post(path, body)).await.expect("an answer");
+                    let r = app.oneshot(req).await.expect("an answer");
                     assert_eq!(r.status(), StatusCode::OK);
                     axum::body::to_bytes(r.into_body(), usize::MAX)
                         .await

@@ -431,7 +431,8 @@ function buildControls() {
 
   const drive = el("fieldset", {}, el("legend", {}, "Drive"));
   const d = sc.drive || {};
-  const si = !!sc.units;
+  // A drive given by its data sheet (inertia or mass, rated values) has no TM, TB keys.
+  const si = !!sc.units || ["inertia", "mass", "rated_torque", "rated_force"].some((k) => d[k] !== undefined);
   for (const [k, label, unit, def, min, max, scale] of DRIVE) {
     if (si && (k === "tm" || k === "tb" || k === "torque_limit")) continue;
     if (scale === "bool") drive.append(boolControl(`drive.${k}`, `drive.${k}`, label, def));
