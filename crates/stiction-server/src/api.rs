@@ -135,8 +135,22 @@ impl Deadline {
     }
 }
 
-/// The body, at most `limit` bytes (413 past it, by the declared length or while reading).
-async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> Result<Bytes, ApiError> {
+/// The body, at most `limit` bytes (413 past it, by the declared length or while reading),
+/// arriving within `within` (408 past it: a slow sender holds no connection for long).
+async fn read_body(
+    headers: &HeaderMap,
+    body: Body,
+    limit: usize,
+    within: Duration,
+) -> Result<Bytes, ApiError> {
+    tokio::time::timeout(within, read_body_now(headers, body, limit))
+        .await
+        .unwrap_or(Err(ApiError::SlowBody {
+            seconds: within.as_secs_f64(),
+        }))
+}
+
+async fn read_body_now(headers: &HeaderMap, body: Body, limit: usize) -> Result<Bytes, ApiError> {
     let declared = headers
         .get(header::CONTENT_LENGTH)
         .and_then(|v| v.to_str().ok())
@@ -319,7 +333,13 @@ pub async fn limits(State(st): State<AppState>) -> Response {
 /// (the keys as written) and as TOML text.
 pub async fn scenario(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
-        let bytes = read_body(&headers, body, st.limits().max_body_bytes).await?;
+        let bytes = read_body(
+            &headers,
+            body,
+            st.limits().max_body_bytes,
+            st.limits().time_limit,
+        )
+        .await?;
         let format = intake::format_of(&headers)?;
         let src = intake::text(&bytes)?.to_string();
         st.run(move |_| {
@@ -353,7 +373,13 @@ fn answer(r: Result<Vec<u8>, ApiError>) -> Response {
 /// `POST /api/design`: the design table of every structure (`stiction design --json`).
 pub async fn design(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
-        let bytes = read_body(&headers, body, st.limits().max_body_bytes).await?;
+        let bytes = read_body(
+            &headers,
+            body,
+            st.limits().max_body_bytes,
+            st.limits().time_limit,
+        )
+        .await?;
         let format = intake::format_of(&headers)?;
         let src = intake::text(&bytes)?.to_string();
         let st2 = st.clone();
@@ -392,7 +418,7 @@ async fn run_endpoint(
     csv: bool,
 ) -> Result<Response, ApiError> {
     let limits = st.limits().clone();
-    let bytes = read_body(&headers, body, limits.max_body_bytes).await?;
+    let bytes = read_body(&headers, body, limits.max_body_bytes, limits.time_limit).await?;
     let format = intake::format_of(&headers)?;
     let points = points(query.as_deref(), &limits)?;
     let src = intake::text(&bytes)?.to_string();
@@ -541,7 +567,7 @@ fn compare_scenarios(req: CompareRequest) -> Result<Vec<Scenario>, ApiError> {
 pub async fn compare(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
         let limits = st.limits().clone();
-        let bytes = read_body(&headers, body, limits.max_body_bytes).await?;
+        let bytes = read_body(&headers, body, limits.max_body_bytes, limits.time_limit).await?;
         if intake::format_of(&headers)? != Format::Json {
             return Err(ApiError::UnsupportedMediaType {
                 got:
@@ -673,7 +699,7 @@ struct ReplayCurves {
 pub async fn replay(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
         let limits = st.limits().clone();
-        let bytes = read_body(&headers, body, limits.max_replay_bytes).await?;
+        let bytes = read_body(&headers, body, limits.max_replay_bytes, limits.time_limit).await?;
         if intake::format_of(&headers)? != Format::Json {
             return Err(ApiError::UnsupportedMediaType {
                 got: "a TOML body (POST /api/replay takes application/json: {\"experiment\", \

@@ -68,6 +68,12 @@ pub enum ApiError {
         /// The limit in seconds.
         seconds: f64,
     },
+    /// The body did not arrive within the time limit: 408.
+    #[error("the request body did not arrive within {seconds} s (the server's time limit)")]
+    SlowBody {
+        /// The limit in seconds.
+        seconds: f64,
+    },
     /// No such route: 404.
     #[error("no such resource: {path} (GET /api/openapi.json lists the API)")]
     NotFound {
@@ -99,6 +105,7 @@ impl ApiError {
             ApiError::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::UnsupportedMediaType { .. } => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             ApiError::Busy { .. } | ApiError::TimeLimit { .. } => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::SlowBody { .. } => StatusCode::REQUEST_TIMEOUT,
             ApiError::NotFound { .. } => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed { .. } => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Internal { .. } => StatusCode::INTERNAL_SERVER_ERROR,
@@ -114,6 +121,7 @@ impl ApiError {
             ApiError::UnsupportedMediaType { .. } => "unsupported_media_type",
             ApiError::Busy { .. } => "busy",
             ApiError::TimeLimit { .. } => "time_limit",
+            ApiError::SlowBody { .. } => "timeout",
             ApiError::NotFound { .. } => "not_found",
             ApiError::MethodNotAllowed { .. } => "method_not_allowed",
             ApiError::Internal { .. } => "internal",

@@ -541,6 +541,41 @@ async fn time_limit_and_busy_are_503() {
     assert_eq!(a.status, StatusCode::OK);
 }
 
+/// A body that stops arriving is answered 408 within the time limit.
+#[tokio::test(flavor = "multi_thread")]
+async fn a_slow_body_is_408() {
+    struct Stalls(bool);
+    impl futures_core::Stream for Stalls {
+        type Item = Result<Vec<u8>, std::io::Error>;
+        fn poll_next(
+            mut self: std::pin::Pin<&mut Self>,
+            _: &mut std::task::Context<'_>,
+        ) -> std::task::Poll<Option<Self::Item>> {
+            if self.0 {
+                return std::task::Poll::Pending;
+            }
+            self.0 = true;
+            std::task::Poll::Ready(Some(Ok(b"name = ".to_vec())))
+        }
+    }
+    let app = router(Limits {
+        time_limit: Duration::from_millis(200),
+        ..Limits::default()
+    });
+    let t0 = Instant::now();
+    let a = call(
+        &app,
+        "POST",
+        "/api/simulate",
+        Some("application/toml"),
+        Body::from_stream(Stalls(false)),
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::REQUEST_TIMEOUT);
+    assert_eq!(a.error().0, "timeout");
+    assert!(t0.elapsed() < Duration::from_secs(2));
+}
+
 #[tokio::test(flavor = "multi_thread")]
 async fn csv_has_every_sample_of_every_structure() {
     let app = router(Limits::default());
