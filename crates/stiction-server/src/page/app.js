@@ -439,7 +439,9 @@ function buildControls() {
     else drive.append(numberControl(`drive.${k}`, `drive.${k}`, label, unit, def === null ? undefined : def, min, max, scale));
   }
   for (const [k, label, unit] of SI_DRIVE) {
-    if (d[k] !== undefined) drive.append(numberControl(`drive.${k}`, `drive.${k}`, label, unit, undefined));
+    // Without [units] the data-sheet form gives the rated speed in rpm.
+    const u = k === "rated_speed" && !sc.units ? "rpm" : unit;
+    if (d[k] !== undefined) drive.append(numberControl(`drive.${k}`, `drive.${k}`, label, u, undefined));
   }
   form.append(drive);
 
@@ -459,7 +461,16 @@ function buildControls() {
   form.append(fr);
 
   form.append(signalControls("reference", "Reference", true));
-  if (sc.load) form.append(signalControls("load", "Load torque", false));
+  if (sc.load) {
+    const lf = signalControls("load", "Load torque", false);
+    lf.append(el("button", { type: "button", onclick: () => { delete state.current.load; rebuild(); } }, "remove the load"));
+    form.append(lf);
+  } else {
+    form.append(el("p", {}, el("button", { type: "button", onclick: () => {
+      state.current.load = { shape: "step", amplitude: 0.1, start: Number(((state.current.duration || 1) / 2).toPrecision(3)) };
+      rebuild();
+    } }, "add a load torque step")));
+  }
   form.append(structureControls());
 
   const m = el("fieldset", {}, el("legend", {}, "Metrics"));
