@@ -29,7 +29,7 @@ mod plausible;
 
 use diagnose::Doc;
 
-pub use experiment::{controller_request, experiment_schema, load_experiment};
+pub use experiment::{controller_request, experiment_schema, load_experiment, parse_experiment};
 
 /// Bad input: the message says which key, which constraint, and where (a front end reports it
 /// as bad input: exit code 2 on the command line).
