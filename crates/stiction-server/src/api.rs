@@ -135,6 +135,24 @@ impl Deadline {
     }
 }
 
+/// A request's scenario as text and the form its content type names: the body read within the
+/// limits, then checked to be UTF-8.
+async fn scenario_text(
+    st: &AppState,
+    headers: &HeaderMap,
+    body: Body,
+) -> Result<(String, Format), ApiError> {
+    let bytes = read_body(
+        headers,
+        body,
+        st.limits().max_body_bytes,
+        st.limits().time_limit,
+    )
+    .await?;
+    let format = intake::format_of(headers)?;
+    Ok((intake::text(&bytes)?.to_string(), format))
+}
+
 /// The body, at most `limit` bytes (413 past it, by the declared length or while reading),
 /// arriving within `within` (408 past it: a slow sender holds no connection for long).
 async fn read_body(
@@ -333,15 +351,7 @@ pub async fn limits(State(st): State<AppState>) -> Response {
 /// (the keys as written) and as TOML text.
 pub async fn scenario(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
-        let bytes = read_body(
-            &headers,
-            body,
-            st.limits().max_body_bytes,
-            st.limits().time_limit,
-        )
-        .await?;
-        let format = intake::format_of(&headers)?;
-        let src = intake::text(&bytes)?.to_string();
+        let (src, format) = scenario_text(&st, &headers, body).await?;
         st.run(move |_| {
             let (sc, form) = intake::scenario(&src, format)?;
             let toml = intake::to_toml(&form)?;
@@ -373,15 +383,7 @@ fn answer(r: Result<Vec<u8>, ApiError>) -> Response {
 /// `POST /api/design`: the design table of every structure (`stiction design --json`).
 pub async fn design(State(st): State<AppState>, headers: HeaderMap, body: Body) -> Response {
     let r = async {
-        let bytes = read_body(
-            &headers,
-            body,
-            st.limits().max_body_bytes,
-            st.limits().time_limit,
-        )
-        .await?;
-        let format = intake::format_of(&headers)?;
-        let src = intake::text(&bytes)?.to_string();
+        let (src, format) = scenario_text(&st, &headers, body).await?;
         let st2 = st.clone();
         st.run(move |deadline| {
             let (sc, _) = intake::scenario(&src, format)?;
