@@ -925,7 +925,59 @@ fn parse_collecting(
             serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, src, &e)))?
         }
     };
-    let mut raw = raw;
+    from_raw(raw, path_label, base, sources)
+}
+
+/// A scenario file's text as its value tree (TOML tables read into JSON values), for a front end
+/// that edits keys before validation (a sweep). The text must parse as the format.
+pub(crate) fn tree(
+    format: Format,
+    path_label: &str,
+    src: &str,
+) -> Result<serde_json::Value, InputError> {
+    let v = match format {
+        Format::Toml => toml::from_str::<toml::Table>(src)
+            .map_err(|e| bad(describe_toml_error(path_label, src, &e, Doc::Scenario)))
+            .and_then(|t| serde_json::to_value(t).map_err(|e| bad(format!("{path_label}: {e}"))))?,
+        Format::Json => {
+            serde_json::from_str(src).map_err(|e| bad(describe_json_error(path_label, src, &e)))?
+        }
+    };
+    Ok(v)
+}
+
+/// Validates a value tree ([`tree`], possibly edited) through the same conversion as
+/// [`parse_as`]: the same keys, constraints, plausibility ranges and messages.
+pub(crate) fn parse_tree(
+    path_label: &str,
+    tree: &serde_json::Value,
+    base: Option<&Path>,
+) -> Result<Scenario, InputError> {
+    let raw = RawScenario::deserialize(tree).map_err(|e| bad(format!("{path_label}: {e}")))?;
+    from_raw(raw, path_label, base, &mut Vec::new())
+}
+
+/// Whether a value tree has a scenario's shape (its keys and their types), before any value is
+/// checked: the message of the first mismatch.
+pub(crate) fn check_shape(tree: &serde_json::Value) -> Result<(), String> {
+    RawScenario::deserialize(tree)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// A scenario file's text, read as [`load`] reads it (at most 16 MiB).
+pub(crate) fn read_text(path: &Path) -> Result<String, InputError> {
+    read_capped(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))
+}
+
+/// The raw form of a scenario to the validated one: its drive model merged in, then converted and
+/// checked ([`convert`]); the one path of every scenario, whatever its source.
+fn from_raw(
+    mut raw: RawScenario,
+    path_label: &str,
+    base: Option<&Path>,
+    sources: &mut Vec<PathBuf>,
+) -> Result<Scenario, InputError> {
     let model_note = match raw.model.take() {
         Some(m) => {
             let p = match base {

@@ -17,6 +17,7 @@ pub mod replay;
 pub mod run;
 pub mod scenario;
 pub mod study;
+pub mod sweep;
 pub mod units;
 
 pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
