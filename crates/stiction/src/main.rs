@@ -6,6 +6,7 @@ mod output;
 mod plot;
 mod progress;
 mod report;
+mod sweep;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -102,6 +103,59 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Sweep numeric keys of a scenario over a grid or seeded draws, every structure at every
+    /// point: DIR/points.csv, DIR/points.parquet, DIR/summary.json, heat maps, DIR/report.html.
+    #[command(after_help = "Examples:\n  \
+stiction sweep drive.toml --param drive.tm_error=-0.3:0.3:7 --param friction.static=0.05:0.2:4 --out sw\n  \
+stiction sweep drive.toml --param friction.static=uniform:0.05:0.2 --samples 1000 --seed 1 --out mc\n  \
+stiction sweep drive.toml --param drive.tm_error=-0.3:0.3:61 --shard 0/4 --out part0\n\n\
+A grid START:STOP:N has N values from START to STOP, both included (N = 1: START). Keys as \
+written in the file (structure[N] counts from 1). At most 1e6 points.")]
+    Sweep {
+        /// Scenario file (TOML or JSON).
+        file: PathBuf,
+        /// KEY=START:STOP:N (a grid), KEY=uniform:LO:HI or KEY=normal:MEAN:STD (seeded draws);
+        /// repeat for more keys.
+        #[arg(long = "param", required = true)]
+        params: Vec<String>,
+        /// Draws per grid point (with a uniform or normal parameter).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Seed of the draws (default 1).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Metric of the summary and the heat maps (default: the scenario's headline).
+        #[arg(long)]
+        metric: Option<String>,
+        /// Run only part I of N (0 <= I < N): the points i with i mod N = I.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Output directory (replaced atomically, as for simulate).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
+        /// No table on the terminal: only errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Merge the outputs of every shard of one sweep into the outputs of one unsharded run.
+    #[command(after_help = "Example:\n  stiction merge part0 part1 part2 part3 --out sw")]
+    Merge {
+        /// The shards' output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory (replaced atomically, as for simulate).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace --out even if it is a non-empty folder stiction did not write.
+        #[arg(long)]
+        force: bool,
+        /// No table on the terminal: only errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Every structure of a scenario run as a lab record would log it: DIR/<structure>.csv
     /// (t, reference, position as measured, control and injected in controller units).
     #[command(after_help = "Example:\n  stiction record examples/axis/lab.toml --out records")]
@@ -179,6 +233,34 @@ fn main() -> ExitCode {
             force,
             quiet,
         }) => compare(&files, &out, force, quiet),
+        Some(Command::Sweep {
+            file,
+            params,
+            samples,
+            seed,
+            metric,
+            shard,
+            out,
+            force,
+            quiet,
+        }) => sweep::sweep(&sweep::SweepArgs {
+            file: &file,
+            params: &params,
+            samples,
+            seed,
+            metric: metric.as_deref(),
+            shard: shard.as_deref(),
+            out: &out,
+            force,
+            quiet,
+        })
+        .and_then(|s| if quiet { Ok(()) } else { print(&s) }),
+        Some(Command::Merge {
+            dirs,
+            out,
+            force,
+            quiet,
+        }) => sweep::merge(&dirs, &out, force).and_then(|s| if quiet { Ok(()) } else { print(&s) }),
         Some(Command::Record { file, out, force }) => {
             lab::record(&file, &out, force).and_then(|s| print(&s))
         }

@@ -457,6 +457,54 @@ impl Overlay {
         );
     }
 
+    /// A filled rectangle between two value pairs, clipped to the plot area (a heat map's
+    /// cell): `attrs` say what it shows (the tests read them), `title` is its tooltip.
+    pub fn cell(
+        &mut self,
+        f: &Frame,
+        a: (f64, f64),
+        b: (f64, f64),
+        fill: &str,
+        attrs: &str,
+        title: &str,
+    ) {
+        let (Some(p), Some(q)) = (f.px(a.0, a.1), f.px(b.0, b.1)) else {
+            return;
+        };
+        let _ = writeln!(
+            self.body,
+            "<rect class=\"cell\" {attrs} clip-path=\"url(#{})\" x=\"{:.1}\" y=\"{:.1}\" \
+             width=\"{:.1}\" height=\"{:.1}\" fill=\"{fill}\" stroke=\"#FFFFFF\" \
+             stroke-width=\"0.5\"><title>{}</title></rect>",
+            f.clip,
+            p.0.min(q.0),
+            p.1.min(q.1),
+            (p.0 - q.0).abs(),
+            (p.1 - q.1).abs(),
+            esc(title)
+        );
+    }
+
+    /// A cross of half-size `r` px centred at px (a heat-map cell with a point that was not
+    /// ok).
+    pub fn cross(&mut self, x: f64, y: f64, r: f64) {
+        let _ = writeln!(
+            self.body,
+            "<path class=\"not-ok\" transform=\"translate({x:.1} {y:.1})\" fill=\"none\" \
+             stroke=\"#222222\" stroke-width=\"1.4\" d=\"M{n:.1},{n:.1}L{r:.1},{r:.1}M{n:.1},{r:.1}L{r:.1},{n:.1}\"/>",
+            n = -r
+        );
+    }
+
+    /// A filled rectangle at px (a colour bar's step, a legend swatch).
+    pub fn swatch(&mut self, x: f64, y: f64, w: f64, h: f64, fill: &str, stroke: &str) {
+        let _ = writeln!(
+            self.body,
+            "<rect class=\"swatch\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" \
+             height=\"{h:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"0.6\"/>"
+        );
+    }
+
     /// Text at px (`anchor`: start, middle or end), vertically centred on `y`.
     pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, anchor: &str, colour: &str) {
         let _ = writeln!(

@@ -6,6 +6,7 @@
 mod canvas;
 mod design;
 mod friction;
+pub mod heat;
 mod style;
 mod ticks;
 mod time;
