@@ -362,7 +362,97 @@ fn one_key(fin: &Finished, unit: &str) -> Result<Figure, String> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::xml;
     use super::*;
+    use stiction_workbench::input::Format;
+    use stiction_workbench::sweep::{Output, Param, Shard, Spec, Sweep};
+
+    const SRC: &str = "name = \"heat\"\nduration = 0.2\n[drive]\nsample_time = 0.002\n\
+        [friction]\nstatic = 0.15\ncoulomb = 0.05\n[reference]\namplitude = 2e-5\n\
+        [[structure]]\nname = \"A\"\nkind = \"standard\"\n\
+        [[structure]]\nname = \"C\"\nkind = \"disturbance-observer\"\n";
+
+    fn finished(params: &[&str]) -> Finished {
+        let p = params.iter().map(|s| Param::parse(s).unwrap()).collect();
+        let sw = Sweep::parse(
+            Format::Toml,
+            "t",
+            SRC,
+            None,
+            Spec::new(p, None, None).unwrap(),
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut out =
+            Output::create(dir.path(), sw.header("iae", "").unwrap(), Shard::ALL).unwrap();
+        sw.run(Shard::ALL, &|_| {}, &mut |rows| out.push(&rows))
+            .unwrap();
+        out.finish().unwrap()
+    }
+
+    #[test]
+    fn a_heat_map_draws_every_cell_in_its_plot_area_with_its_worst_value() {
+        // static 0.02 is below the Coulomb level: a row of invalid cells, crossed.
+        let fin = finished(&["drive.tm_error=-0.3:0.3:4", "friction.static=0.02:0.2:3"]);
+        let figs = figures(&fin).unwrap();
+        assert_eq!(
+            figs.iter().map(|f| f.file.as_str()).collect::<Vec<_>>(),
+            ["heatmap.a.svg", "heatmap.c.svg"]
+        );
+        let scale = Scale::of(&fin.heat).unwrap();
+        for (s, f) in figs.iter().enumerate() {
+            let d = xml::parse(&f.svg).unwrap_or_else(|e| panic!("not well formed: {e}"));
+            let all = d.all();
+            let area = all.iter().find(|e| e.attr("class") == "plot-area").unwrap();
+            let n = |e: &xml::Element, k: &str| e.attr(k).parse::<f64>().unwrap();
+            let (ax0, ay0) = (n(area, "x"), n(area, "y"));
+            let (ax1, ay1) = (ax0 + n(area, "width"), ay0 + n(area, "height"));
+            let cells: Vec<_> = all.iter().filter(|e| e.attr("class") == "cell").collect();
+            assert_eq!(cells.len(), 12);
+            for c in &cells {
+                let (x, y) = (n(c, "x"), n(c, "y"));
+                assert!(
+                    x >= ax0 - 0.6 && x + n(c, "width") <= ax1 + 0.6,
+                    "inside in x"
+                );
+                assert!(
+                    y >= ay0 - 0.6 && y + n(c, "height") <= ay1 + 0.6,
+                    "inside in y"
+                );
+                assert_eq!(c.attr("data-structure"), fin.heat.structures[s]);
+            }
+            for iy in 0..3 {
+                for ix in 0..4 {
+                    let c = &cells[iy * 4 + ix];
+                    let want = fin.heat.cell(s, ix, iy);
+                    match want.worst {
+                        Some(v) => {
+                            assert_eq!(c.attr("data-value").parse::<f64>().unwrap(), v);
+                            assert_eq!(c.attr("fill"), colour(scale.t(v.abs())));
+                        }
+                        None => assert_eq!(c.attr("fill"), NO_VALUE),
+                    }
+                }
+            }
+            let crosses = all.iter().filter(|e| e.attr("class") == "not-ok").count();
+            assert_eq!(crosses, 4, "the four cells of static 0.02");
+        }
+    }
+
+    #[test]
+    fn one_key_draws_the_metric_against_it() {
+        let fin = finished(&["drive.tm_error=-0.3:0.3:5"]);
+        let figs = figures(&fin).unwrap();
+        assert_eq!(figs.len(), 1);
+        assert_eq!(figs[0].file, "metric.svg");
+        let d = xml::parse(&figs[0].svg).unwrap();
+        let curves = d
+            .all()
+            .into_iter()
+            .filter(|e| e.attr("class") == "curve")
+            .count();
+        assert_eq!(curves, 2, "one curve per structure");
+    }
 
     #[test]
     fn the_ramp_runs_from_light_to_dark() {
