@@ -160,6 +160,7 @@ fn summary_rows(fin: &Finished) -> (Vec<String>, Vec<Vec<String>>) {
     header.push(format!("worst {}{unit}", h.metric));
     header.push(format!("worst at ({})", keys.join(", ")));
     header.push(format!("p95 |{}|{unit}", h.metric));
+    header.push(format!("mean{unit}"));
     let rows = fin
         .summaries
         .iter()
@@ -176,6 +177,7 @@ fn summary_rows(fin: &Finished) -> (Vec<String>, Vec<Vec<String>>) {
                 None => r.extend(["-".to_string(), "-".to_string()]),
             }
             r.push(s.p95.map_or("-".into(), sig3));
+            r.push(s.mean.map_or("-".into(), sig3));
             r
         })
         .collect();
@@ -233,7 +235,8 @@ fn report(fin: &Finished, figures: &[crate::plot::Figure]) -> String {
         s,
         "<h2>Summary: {}</h2>\n<p class=\"note\">Rows per status (ok; invalid: the point's \
          value refused, as the scenario file would be; impossible: no design; failed: the run \
-         diverged). Worst: {}. p95: {}.</p>",
+         diverged). Worst: {}. p95: {}. Mean: over the points where the metric applies (of a flag such as \
+         limit_cycle, the share of points where it is true).</p>",
         esc(&h.metric),
         esc(stiction_workbench::sweep::WORST_CASE),
         esc(stiction_workbench::sweep::PERCENTILE)

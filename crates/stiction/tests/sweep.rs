@@ -510,6 +510,8 @@ fn the_summary_is_the_worst_case_and_the_p95_of_the_table() {
         assert_eq!(got["worst"]["point"], worst.0);
         assert_eq!(got["worst"]["value"].as_f64().unwrap(), worst.1);
         assert_eq!(got["status"]["invalid"], 9, "static 0.02 < coulomb 0.05");
+        let mean = mine.iter().map(|(_, v)| v).sum::<f64>() / mine.len() as f64;
+        assert_eq!(got["mean"].as_f64().unwrap(), mean);
     }
 }
 

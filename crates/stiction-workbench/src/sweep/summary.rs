@@ -58,6 +58,9 @@ pub struct StructureSummary {
     pub worst: Option<Worst>,
     /// The 95th percentile of `|v|` ([`PERCENTILE`]).
     pub p95: Option<f64>,
+    /// The mean of the metric where it applies (for a flag, the share of points where it is
+    /// true: `limit_cycle`'s, the share that hunts).
+    pub mean: Option<f64>,
     /// The first point that was not ok.
     pub first_failure: Option<FirstFailure>,
 }
@@ -82,6 +85,7 @@ impl StructureSummary {
                     .collect::<serde_json::Map<_, _>>(),
             })),
             "p95": self.p95,
+            "mean": self.mean,
             "first_failure": self.first_failure.as_ref().map(|f| json!({
                 "point": f.point, "status": f.status.as_str(), "message": f.message,
             })),
@@ -98,6 +102,8 @@ pub fn p95_rank(n: usize) -> usize {
 pub struct SummaryBuilder {
     metric: usize,
     acc: Vec<StructureSummary>,
+    /// Sums of the values, in row order (the same order, so the same mean, for every shard split).
+    sums: Vec<f64>,
     spill: BufWriter<File>,
 }
 
@@ -116,9 +122,11 @@ impl SummaryBuilder {
                     applies: 0,
                     worst: None,
                     p95: None,
+                    mean: None,
                     first_failure: None,
                 })
                 .collect(),
+            sums: vec![0.0; structures.len()],
             spill: BufWriter::with_capacity(1 << 16, spill),
         }
     }
@@ -148,6 +156,7 @@ impl SummaryBuilder {
             return Ok(());
         };
         a.applies += 1;
+        self.sums[s] += v;
         if a.worst.as_ref().is_none_or(|w| v.abs() > w.value.abs()) {
             a.worst = Some(Worst {
                 value: v,
@@ -161,10 +170,16 @@ impl SummaryBuilder {
 
     /// The summaries, each with its percentile selected from the spill file.
     pub fn finish(self) -> std::io::Result<Vec<StructureSummary>> {
-        let SummaryBuilder { mut acc, spill, .. } = self;
+        let SummaryBuilder {
+            mut acc,
+            spill,
+            sums,
+            ..
+        } = self;
         let mut file = spill.into_inner().map_err(|e| e.into_error())?;
         for (s, a) in acc.iter_mut().enumerate() {
             if a.applies > 0 {
+                a.mean = Some(sums[s] / a.applies as f64);
                 let bits = select(&mut file, s as u32, p95_rank(a.applies))?;
                 a.p95 = Some(f64::from_bits(bits));
             }
@@ -483,6 +498,8 @@ mod tests {
         let w = s[0].worst.as_ref().unwrap();
         assert_eq!((w.value, w.point, w.values.clone()), (-9.0, 5, vec![5.0]));
         assert_eq!(s[0].first_failure.as_ref().unwrap().point, 21);
+        // 3+1+4+1+5-9+2+6+5+3+5+8+9+7+9+3+2+3+8+4 = 79.
+        assert_eq!(s[0].mean, Some(79.0 / 20.0));
         assert_eq!(s[1].counts, [2, 0, 0, 1]);
         assert_eq!(s[1].p95, Some(0.5));
         assert_eq!(s[1].worst.as_ref().unwrap().value, 0.5);
