@@ -342,14 +342,14 @@ fn impossible_and_invalid_points_are_recorded_not_fatal() {
         let r = &rows[point * 3 + s];
         (r[4].clone(), r[5].clone())
     };
-    for s in 0..3 {
+    for (s, row) in rows[..3].iter().enumerate() {
         let (st, msg) = status(0, s);
         assert_eq!(st, "invalid");
         assert!(
             msg.contains("friction.static must be >= friction.coulomb"),
             "{msg}"
         );
-        assert!(rows[s][6].is_empty(), "no metrics for an invalid point");
+        assert!(row[6].is_empty(), "no metrics for an invalid point");
     }
     // Point 2: static 0.08, te = 1e-6.
     assert_eq!(status(2, 0).0, "ok");
