@@ -328,32 +328,40 @@ impl Sweep {
     }
 
     /// Runs the points of `shard` in parallel, [`CHUNK`] at a time, and hands each point's rows
-    /// to `sink` in point order; `progress(done)` after each point (from worker threads).
-    pub fn run<E>(
+    /// to `sink` in point order; `progress(done)` after each point (from worker threads). A
+    /// chunk's rows go to `sink` while the next chunk runs, so writing them costs no parallelism.
+    pub fn run<E: Send>(
         &self,
         shard: Shard,
         progress: &(dyn Fn(usize) + Sync),
-        sink: &mut dyn FnMut(Vec<Row>) -> Result<(), E>,
+        sink: &mut (dyn FnMut(Vec<Row>) -> Result<(), E> + Send),
     ) -> Result<(), E> {
         let total = self.spec.points();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let mut next = shard.index;
-        while next < total {
+        let mut pending: Vec<Vec<Row>> = Vec::new();
+        loop {
             let block: Vec<usize> = (next..total).step_by(shard.count).take(CHUNK).collect();
-            next = block.last().map_or(total, |l| l + shard.count);
-            let rows: Vec<Vec<Row>> = block
-                .par_iter()
-                .map(|&i| {
-                    let r = self.point(i);
-                    progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                    r
-                })
-                .collect();
-            for r in rows {
-                sink(r)?;
+            if block.is_empty() && pending.is_empty() {
+                return Ok(());
             }
+            next = block.last().map_or(total, |l| l + shard.count);
+            let (rows, written) = rayon::join(
+                || {
+                    block
+                        .par_iter()
+                        .map(|&i| {
+                            let r = self.point(i);
+                            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                            r
+                        })
+                        .collect::<Vec<_>>()
+                },
+                || pending.drain(..).try_for_each(&mut *sink),
+            );
+            written?;
+            pending = rows;
         }
-        Ok(())
     }
 
     /// The description of this sweep in its outputs, for the metric `metric` (a name of
@@ -866,6 +874,26 @@ mod tests {
         assert!(
             matches!(metric_index("iea"), Err(SweepError::Metric(m)) if m.contains("did you mean iae?"))
         );
+    }
+
+    #[test]
+    fn a_json_file_sweeps_as_its_toml_twin() {
+        let json = r#"{"name": "s", "duration": 0.05, "reference": {"shape": "step", "amplitude": 1e-3},
+            "structure": [{"name": "A", "kind": "standard"},
+                          {"name": "B", "kind": "acceleration-feedback", "estimator": "ideal"}]}"#;
+        let spec = || {
+            Spec::new(
+                vec![Param::parse("friction.static=0.08:0.2:3").unwrap()],
+                None,
+                None,
+            )
+            .unwrap()
+        };
+        let j = Sweep::parse(Format::Json, "s.json", json, None, spec()).unwrap();
+        let t = Sweep::parse(Format::Toml, "s.toml", SRC, None, spec()).unwrap();
+        for i in 0..3 {
+            assert_eq!(j.point(i), t.point(i));
+        }
     }
 
     #[test]
