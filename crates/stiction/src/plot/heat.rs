@@ -16,7 +16,7 @@ const H: u32 = 620;
 /// The colour ramp, light (small values) to dark (large, the worse): the project's own anchors,
 /// in about even steps of lightness, so that the map also reads in grey scale.
 const RAMP: [(f64, f64, f64); 5] = [
-    (255.0, 247.0, 214.0),
+    (252.0, 238.0, 185.0),
     (250.0, 196.0, 118.0),
     (232.0, 124.0, 78.0),
     (180.0, 55.0, 78.0),
@@ -306,9 +306,9 @@ fn one_key(fin: &Finished, unit: &str) -> Result<Figure, String> {
         let mut pts = Vec::new();
         for k in 0..axis.len() {
             let c = heat.cell(s, k, 0);
-            if let Some(v) = c.worst {
-                pts.push((centre(axis, k), v));
-            }
+            // A cell where the metric does not apply breaks the curve (a non-finite value is not
+            // drawn) instead of joining its neighbours across it.
+            pts.push((centre(axis, k), c.worst.unwrap_or(f64::NAN)));
             if c.not_ok > 0 {
                 failed.push(centre(axis, k));
             }
@@ -318,6 +318,7 @@ fn one_key(fin: &Finished, unit: &str) -> Result<Figure, String> {
     let floor = lines
         .iter()
         .flat_map(|(_, p)| p.iter().map(|q| q.1))
+        .filter(|v| v.is_finite())
         .fold(f64::INFINITY, f64::min);
     let floor = if floor.is_finite() { floor } else { 0.0 };
     let mut points = Vec::new();
