@@ -336,16 +336,22 @@ impl Sweep {
         progress: &(dyn Fn(usize) + Sync),
         sink: &mut (dyn FnMut(Vec<Row>) -> Result<(), E> + Send),
     ) -> Result<(), E> {
-        let total = self.spec.points();
+        // A shard that is not I/N with I < N (built in code, not parsed) has no point.
+        let total = if shard.index >= shard.count {
+            0
+        } else {
+            self.spec.points()
+        };
+        let step = shard.count.max(1);
         let done = std::sync::atomic::AtomicUsize::new(0);
         let mut next = shard.index;
         let mut pending: Vec<Vec<Row>> = Vec::new();
         loop {
-            let block: Vec<usize> = (next..total).step_by(shard.count).take(CHUNK).collect();
+            let block: Vec<usize> = (next..total).step_by(step).take(CHUNK).collect();
             if block.is_empty() && pending.is_empty() {
                 return Ok(());
             }
-            next = block.last().map_or(total, |l| l + shard.count);
+            next = block.last().map_or(total, |l| l + step);
             let (rows, written) = rayon::join(
                 || {
                     block
@@ -384,7 +390,7 @@ impl Sweep {
 
 /// Number of points of `shard` in a sweep of `total` points.
 pub fn shard_points(shard: Shard, total: usize) -> usize {
-    if shard.index >= total {
+    if shard.count == 0 || shard.index >= total.min(shard.count) {
         0
     } else {
         (total - shard.index).div_ceil(shard.count)
@@ -928,5 +934,43 @@ mod tests {
         assert_eq!(seen, [1, 3]);
         assert_eq!(shard_points(Shard { index: 1, count: 2 }, 5), 2);
         assert_eq!(shard_points(Shard { index: 4, count: 7 }, 3), 0);
+        // Built in code rather than parsed: a shard that is not I/N with I < N has no point, and
+        // a range out of its constraints is refused by the spec.
+        for bad in [Shard { index: 0, count: 0 }, Shard { index: 3, count: 2 }] {
+            let mut n = 0;
+            s.run::<()>(bad, &|_| {}, &mut |_| {
+                n += 1;
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!((n, shard_points(bad, 5)), (0, 0));
+        }
+        let key = Key::parse("duration").unwrap();
+        for range in [
+            Range::Grid {
+                start: 0.0,
+                stop: 1.0,
+                n: 0,
+            },
+            Range::Grid {
+                start: f64::NAN,
+                stop: 1.0,
+                n: 2,
+            },
+            Range::Uniform { lo: 1.0, hi: 1.0 },
+            Range::Normal {
+                mean: 0.0,
+                std: -1.0,
+            },
+        ] {
+            let p = Param {
+                key: key.clone(),
+                range,
+            };
+            assert!(matches!(
+                Spec::new(vec![p], Some(2), None),
+                Err(SweepError::Param { .. })
+            ));
+        }
     }
 }

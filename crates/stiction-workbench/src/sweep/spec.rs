@@ -46,6 +46,58 @@ impl Range {
         matches!(self, Range::Grid { .. })
     }
 
+    /// Checks the range's own constraints (what [`Param::parse`] checks, for a range built in
+    /// code): finite numbers, `1 <= N <= 1e6`, `START != STOP` when `N > 1`, `LO < HI`, `STD > 0`.
+    pub fn check(&self) -> Result<(), String> {
+        let finite = |what: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{what} must be a finite number, got {v}"))
+            }
+        };
+        match *self {
+            Range::Grid { start, stop, n } => {
+                finite("START", start)?;
+                finite("STOP", stop)?;
+                if !(1..=MAX_POINTS).contains(&n) {
+                    return Err(format!(
+                        "N must be a whole number in [1, {}], got `{n}`",
+                        num(MAX_POINTS as f64)
+                    ));
+                }
+                if n > 1 && start == stop {
+                    return Err(format!(
+                        "START = STOP = {} with N = {n} repeats one value: give N = 1",
+                        num(start)
+                    ));
+                }
+            }
+            Range::Uniform { lo, hi } => {
+                finite("LO", lo)?;
+                finite("HI", hi)?;
+                if lo >= hi {
+                    return Err(format!(
+                        "uniform:LO:HI needs LO < HI, got LO = {} and HI = {} (for one value \
+                         use the grid {}:{}:1)",
+                        num(lo),
+                        num(hi),
+                        num(lo),
+                        num(lo)
+                    ));
+                }
+            }
+            Range::Normal { mean, std } => {
+                finite("MEAN", mean)?;
+                finite("STD", std)?;
+                if std <= 0.0 {
+                    return Err(format!("normal:MEAN:STD needs STD > 0, got {}", num(std)));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The range as written on the command line.
     pub fn text(&self) -> String {
         match *self {
@@ -101,30 +153,14 @@ impl Param {
                 .ok_or_else(|| err(format!("{what} must be a finite number, got `{s}`")))
         };
         let range = match parts[0] {
-            "uniform" => {
-                let (lo, hi) = (number("LO", parts[1])?, number("HI", parts[2])?);
-                if lo >= hi {
-                    return Err(err(format!(
-                        "uniform:LO:HI needs LO < HI, got LO = {} and HI = {} (for one value \
-                         use the grid {}:{}:1)",
-                        num(lo),
-                        num(hi),
-                        num(lo),
-                        num(lo)
-                    )));
-                }
-                Range::Uniform { lo, hi }
-            }
-            "normal" => {
-                let (mean, std) = (number("MEAN", parts[1])?, number("STD", parts[2])?);
-                if std <= 0.0 {
-                    return Err(err(format!(
-                        "normal:MEAN:STD needs STD > 0, got {}",
-                        num(std)
-                    )));
-                }
-                Range::Normal { mean, std }
-            }
+            "uniform" => Range::Uniform {
+                lo: number("LO", parts[1])?,
+                hi: number("HI", parts[2])?,
+            },
+            "normal" => Range::Normal {
+                mean: number("MEAN", parts[1])?,
+                std: number("STD", parts[2])?,
+            },
             d if d.parse::<f64>().is_err()
                 && crate::input::nearest(d, &["uniform", "normal"]).is_some() =>
             {
@@ -146,15 +182,10 @@ impl Param {
                             parts[2]
                         ))
                     })?;
-                if n > 1 && start == stop {
-                    return Err(err(format!(
-                        "START = STOP = {} with N = {n} repeats one value: give N = 1",
-                        num(start)
-                    )));
-                }
                 Range::Grid { start, stop, n }
             }
         };
+        range.check().map_err(err)?;
         Ok(Param { key, range })
     }
 
@@ -197,9 +228,10 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// Whether point `i` belongs to this part.
+    /// Whether point `i` belongs to this part (no point does for a shard that is not `I/N`
+    /// with `I < N`).
     pub fn has(&self, i: usize) -> bool {
-        i % self.count == self.index
+        self.count > 0 && i % self.count == self.index
     }
 
     /// The whole sweep, not a part of it.
@@ -232,6 +264,9 @@ impl Spec {
             )));
         }
         for (i, p) in params.iter().enumerate() {
+            p.range
+                .check()
+                .map_err(|m| SweepError::param(p.key.as_str(), m))?;
             if params[..i].iter().any(|q| q.key == p.key) {
                 return Err(SweepError::param(
                     p.key.as_str(),

@@ -273,11 +273,13 @@ impl HeatAxis {
     }
 
     /// The edges of cell `k`: half-way to the neighbouring grid values (a single value: 10 % of
-    /// its size, or 0.5, either side).
+    /// its size, or 0.5, either side); not a number for a cell the axis does not have.
     pub fn edges(&self, k: usize) -> (f64, f64) {
         match self {
             HeatAxis::Values(v) => {
-                let x = v[k];
+                let Some(&x) = v.get(k) else {
+                    return (f64::NAN, f64::NAN);
+                };
                 let half = |a: f64, b: f64| 0.5 * (b - a).abs();
                 let left = if k > 0 {
                     half(v[k - 1], x)
