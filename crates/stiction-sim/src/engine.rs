@@ -202,29 +202,36 @@ impl Trace {
         Some(self.channels.iter().skip(j).step_by(nc).copied().collect())
     }
 
-    fn with_capacity(n: usize, names: &[&'static str], sample_time: f64) -> Self {
-        let v = || Vec::with_capacity(n);
-        Self {
-            sample_time,
-            t: v(),
-            reference: v(),
-            position: v(),
-            position_measured: v(),
-            speed: v(),
-            speed_measured: v(),
-            torque_ref: v(),
-            torque: v(),
-            friction: v(),
-            load: v(),
-            cogging: v(),
-            mode: Vec::with_capacity(n),
-            channel_names: names.to_vec(),
-            channels: vec![0.0; n * names.len()],
-            steps: 0,
-            rejected_steps: 0,
-            stiff_slip_steps: 0,
-            work: 0,
+    /// Empties the trace for a run of `n` samples, keeping its buffers: every column cleared with
+    /// room for `n`, the channels zeroed, the counts reset.
+    fn reset(&mut self, n: usize, names: &[&'static str], sample_time: f64) {
+        self.sample_time = sample_time;
+        for v in [
+            &mut self.t,
+            &mut self.reference,
+            &mut self.position,
+            &mut self.position_measured,
+            &mut self.speed,
+            &mut self.speed_measured,
+            &mut self.torque_ref,
+            &mut self.torque,
+            &mut self.friction,
+            &mut self.load,
+            &mut self.cogging,
+        ] {
+            v.clear();
+            v.reserve(n);
         }
+        self.mode.clear();
+        self.mode.reserve(n);
+        self.channel_names.clear();
+        self.channel_names.extend_from_slice(names);
+        self.channels.clear();
+        self.channels.resize(n * names.len(), 0.0);
+        self.steps = 0;
+        self.rejected_steps = 0;
+        self.stiff_slip_steps = 0;
+        self.work = 0;
     }
 }
 
@@ -275,6 +282,19 @@ impl<F: Friction> Engine<F> {
         reference: &Signal,
         duration: f64,
     ) -> Result<Trace, SimError> {
+        self.run_reusing(controller, reference, duration, Trace::default())
+    }
+
+    /// [`Engine::run`] recording into the buffers of `trace` (its contents are replaced): a
+    /// caller with many short runs (a sweep) keeps one trace per thread instead of allocating
+    /// and freeing one per run.
+    pub fn run_reusing<C: Controller + ?Sized>(
+        &self,
+        controller: &mut C,
+        reference: &Signal,
+        duration: f64,
+        mut trace: Trace,
+    ) -> Result<Trace, SimError> {
         positive("run.duration", duration)?;
         reference.validate("run.reference")?;
         let dt = self.config.sample_time;
@@ -292,7 +312,7 @@ impl<F: Friction> Engine<F> {
         let n = intervals as usize;
         let names = controller.channels().to_vec();
         let nc = names.len();
-        let mut trace = Trace::with_capacity(n + 1, &names, dt);
+        trace.reset(n + 1, &names, dt);
         let mut hybrid = Hybrid::new(&self.plant, &self.friction, self.config.integrator)?;
         hybrid.set_budget(self.config.budget.limit(n + 1), self.config.budget.deadline);
         let mut state = hybrid.initial_state(&self.config.initial, 0.0);

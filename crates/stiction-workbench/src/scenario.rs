@@ -676,6 +676,17 @@ impl Scenario {
 
     /// Simulates structure `i` with a given design.
     pub fn run_design(&self, i: usize, design: Design) -> Result<Run, ScenarioError> {
+        self.run_design_reusing(i, design, Trace::default())
+    }
+
+    /// [`Scenario::run_design`] recording into the buffers of `trace` (see
+    /// [`stiction_sim::Engine::run_reusing`]): the run's trace is that trace, refilled.
+    pub fn run_design_reusing(
+        &self,
+        i: usize,
+        design: Design,
+        trace: Trace,
+    ) -> Result<Run, ScenarioError> {
         let name = &self.structures[i].name;
         let err = |error: SimError| ScenarioError::Run {
             structure: name.clone(),
@@ -698,7 +709,7 @@ impl Scenario {
                 .map_err(|e| self.file_error(e).renamed(&format!("structure[{}]", i + 1)))?;
         }
         let mut trace = engine
-            .run(&mut ctl, &self.reference, self.duration)
+            .run_reusing(&mut ctl, &self.reference, self.duration, trace)
             .map_err(err)?;
         if !self.units.is_per_unit() {
             let g = self.structures[i].request.output_gain.unwrap_or(1.0);

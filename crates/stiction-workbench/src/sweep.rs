@@ -145,6 +145,12 @@ pub fn metric_index(name: &str) -> Result<usize, SweepError> {
     })
 }
 
+thread_local! {
+    /// The trace buffers of this worker's last run ([`Sweep::point`]).
+    static SPARE_TRACE: std::cell::Cell<Option<stiction_sim::Trace>> =
+        const { std::cell::Cell::new(None) };
+}
+
 /// A sweep over one scenario file: its value tree, the parameters and the nominal scenario.
 pub struct Sweep {
     tree: Value,
@@ -308,10 +314,16 @@ impl Sweep {
                     Ok(d) => d,
                     Err(e) => return row(name, Status::Impossible, e.to_string(), none()),
                 };
-                match sc
-                    .run_design(s, design)
-                    .and_then(|run| sc.checked_metrics(s, &run.trace))
-                {
+                // Each worker thread keeps one trace's buffers from run to run: allocating and
+                // freeing them per point made the allocator hand the memory back to the system
+                // and fault it in again, which cost the most with two threads.
+                let buffer = SPARE_TRACE.with(|t| t.take()).unwrap_or_default();
+                let result = sc.run_design_reusing(s, design, buffer).and_then(|run| {
+                    let m = sc.checked_metrics(s, &run.trace);
+                    SPARE_TRACE.with(|t| t.set(Some(run.trace)));
+                    m
+                });
+                match result {
                     Ok(m) => row(
                         name,
                         Status::Ok,

@@ -229,3 +229,46 @@ fn a_load_step_exactly_at_a_sample_breaks_away_at_that_sample() {
     assert_eq!(tr.position[100], 0.0);
     assert!(tr.position[101] > 0.0);
 }
+
+/// A controller with two channels (another channel layout than `Recorder`'s).
+struct TwoChannels;
+
+impl Controller for TwoChannels {
+    fn update(&mut self, m: &Measurement) -> f64 {
+        0.2 * (m.k as f64 * 0.1).cos()
+    }
+    fn channels(&self) -> &[&'static str] {
+        &["a", "b"]
+    }
+    fn report(&self, out: &mut [f64]) {
+        out[0] = 1.0;
+        out[1] = 2.0;
+    }
+}
+
+#[test]
+fn a_reused_trace_records_what_a_fresh_one_does() {
+    let e = Engine::new(
+        Plant::default(),
+        FrictionModel::Stribeck(Stribeck::default()),
+        EngineConfig::default(),
+    )
+    .unwrap();
+    // A longer run with other channels fills the buffers first.
+    let used = e
+        .run(&mut TwoChannels, &Signal::Constant(0.1), 0.5)
+        .unwrap();
+    let mut c = Recorder {
+        seen: vec![],
+        torque,
+    };
+    let fresh = e.run(&mut c, &Signal::Constant(0.25), 0.2).unwrap();
+    let mut c = Recorder {
+        seen: vec![],
+        torque,
+    };
+    let reused = e
+        .run_reusing(&mut c, &Signal::Constant(0.25), 0.2, used)
+        .unwrap();
+    assert_eq!(reused, fresh);
+}
