@@ -225,54 +225,13 @@ pub fn classify(message: &str) -> ApiError {
     }
 }
 
-/// The key a value error names: its first word after the label (`drive.tm must be > 0`), a key
-/// in backquotes, or the structure a design error names (`structure "B/ideal"`).
+/// The key a value error names ([`stiction_workbench::message::key_of`] after the label).
 pub fn key_of(message: &str) -> Option<String> {
-    let rest = message
-        .strip_prefix(LABEL)
-        .and_then(|r| r.strip_prefix(": "))
-        .unwrap_or(message);
-    let first = rest.split([' ', ':', ',']).next().unwrap_or_default();
-    let table = first.split(['.', '[']).next().unwrap_or_default();
-    if is_key(first) && rest.len() > first.len() && TOP_KEYS.contains(&table) {
-        return Some(first.to_string());
-    }
-    if rest.starts_with('[') {
-        // `[units] is given both ...`
-        return rest
-            .split(']')
-            .next()
-            .map(|t| t.trim_start_matches('[').to_string());
-    }
-    rest.split('`')
-        .nth(1)
-        .filter(|k| is_key(k))
-        .map(str::to_string)
+    stiction_workbench::message::key_of(LABEL, message)
 }
 
-/// The top-level keys and tables of a scenario: a message's first word is a key when it starts
-/// with one of them.
-const TOP_KEYS: [&str; 12] = [
-    "name",
-    "duration",
-    "description",
-    "model",
-    "drive",
-    "friction",
-    "reference",
-    "load",
-    "cogging",
-    "metrics",
-    "units",
-    "structure",
-];
-
-/// `drive.tm`, `structure[2].te`, `name`: lower-case words, digits, `_`, `.`, `[n]`.
 fn is_key(s: &str) -> bool {
-    !s.is_empty()
-        && s.starts_with(|c: char| c.is_ascii_lowercase())
-        && s.chars()
-            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || "_.[]".contains(c))
+    stiction_workbench::message::is_key(s)
 }
 
 /// The scenario's JSON form as TOML text (for the page's download).

@@ -419,3 +419,66 @@ pub fn write_record_csv<W: std::io::Write>(
     }
     Ok(())
 }
+
+/// The replay errors as JSON.
+pub fn errors_json(r: &crate::replay::Replay) -> Value {
+    json!({
+        "position_error_percent": r.errors.position_error_percent,
+        "speed_error_percent": r.errors.speed_error_percent,
+        "control_error_percent": r.errors.control_error_percent,
+    })
+}
+
+fn parameter_json(p: &crate::identify::Parameter) -> Value {
+    json!({
+        "name": p.name,
+        "value": p.value,
+        "std": p.std,
+        "rel_std_percent": p.rel_std_percent,
+    })
+}
+
+fn method_json(m: &crate::identify::MethodResult) -> Value {
+    let mut v = json!({
+        "method": m.method.name(),
+        "friction": m.friction.name(),
+        "parameters": m.parameters.iter().map(parameter_json).collect::<Vec<_>>(),
+        "relative_error_percent": m.relative_error_percent,
+        "condition_number": m.condition_number,
+        "badly_identified": m.parameters.iter().filter(|p| p.is_badly_identified()).map(|p| p.name.clone()).collect::<Vec<_>>(),
+        "replay": errors_json(&m.replay),
+    });
+    if let (Some(o), Some(n)) = (v.as_object_mut(), m.simulations) {
+        o.insert("simulations".into(), json!(n));
+    }
+    v
+}
+
+/// An identification as JSON (`identification.json` of `stiction identify`): every method's
+/// parameters with their standard deviations, errors and replay errors, the chosen model (written
+/// as `model.toml`), the breakaway forces and the validation on another record.
+pub fn identification_json(
+    exp: &crate::experiment::Experiment,
+    id: &crate::identify::Identification,
+) -> Value {
+    let u = exp.axis.units();
+    let c = id.chosen();
+    let mut v = json!({
+        "experiment": exp.name,
+        "units": {"position": u.position_unit(), "speed": u.speed_unit(), "force": u.torque_unit()},
+        "methods": id.methods.iter().map(method_json).collect::<Vec<_>>(),
+        "model": {"file": "model.toml", "method": c.method.name(), "friction": c.friction.name()},
+        "breakaway": {"positive": id.breakaway.0, "negative": id.breakaway.1},
+    });
+    if let (Some(o), Value::Object(e)) = (v.as_object_mut(), errors_json(&c.replay)) {
+        o.extend(e);
+    }
+    if let (Some(o), Some((name, r))) = (v.as_object_mut(), &id.validation) {
+        let mut e = errors_json(r);
+        if let Some(eo) = e.as_object_mut() {
+            eo.insert("experiment".into(), json!(name));
+        }
+        o.insert("validation".into(), e);
+    }
+    v
+}

@@ -29,6 +29,61 @@ pub fn fixed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// The key an input error names, for a front end that reports it apart from the text
+/// (`label` is the file's name as given at the start of the message): the first word after the
+/// label when it is a key of one of the file kinds (`drive.tm must be > 0`), a table in brackets
+/// (`[units] is given both ...`), or a key in backquotes.
+pub fn key_of(label: &str, message: &str) -> Option<String> {
+    let rest = message
+        .strip_prefix(label)
+        .and_then(|r| r.strip_prefix(": "))
+        .unwrap_or(message);
+    let first = rest.split([' ', ':', ',']).next().unwrap_or_default();
+    let table = first.split(['.', '[']).next().unwrap_or_default();
+    if is_key(first) && rest.len() > first.len() && TOP_KEYS.contains(&table) {
+        return Some(first.to_string());
+    }
+    if rest.starts_with('[') {
+        return rest
+            .split(']')
+            .next()
+            .map(|t| t.trim_start_matches('[').to_string());
+    }
+    rest.split('`')
+        .nth(1)
+        .filter(|k| is_key(k))
+        .map(str::to_string)
+}
+
+/// The top-level keys and tables of a scenario, a drive model and an experiment file: a
+/// message's first word is a key when it starts with one of them.
+const TOP_KEYS: [&str; 16] = [
+    "name",
+    "duration",
+    "description",
+    "model",
+    "drive",
+    "friction",
+    "reference",
+    "load",
+    "cogging",
+    "metrics",
+    "units",
+    "structure",
+    "record",
+    "axis",
+    "controller",
+    "identify",
+];
+
+/// `drive.tm`, `structure[2].te`, `name`: lower-case words, digits, `_`, `.`, `[n]`.
+pub fn is_key(s: &str) -> bool {
+    !s.is_empty()
+        && s.starts_with(|c: char| c.is_ascii_lowercase())
+        && s.chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || "_.[]".contains(c))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -160,15 +160,6 @@ pub fn write_replay_csv<W: std::io::Write>(
     Ok(())
 }
 
-/// The replay errors as JSON.
-pub fn errors_json(r: &Replay) -> serde_json::Value {
-    json!({
-        "position_error_percent": r.errors.position_error_percent,
-        "speed_error_percent": r.errors.speed_error_percent,
-        "control_error_percent": r.errors.control_error_percent,
-    })
-}
-
 /// `stiction replay EXPERIMENT --model MODEL --out DIR`.
 pub fn replay(
     exp_file: &Path,
@@ -216,56 +207,8 @@ pub fn replay(
 }
 
 use stiction_sim::Friction as _;
+use stiction_workbench::export::{errors_json, identification_json};
 use stiction_workbench::identify::{Identification, MethodResult, Parameter};
-
-fn parameter_json(p: &Parameter) -> serde_json::Value {
-    json!({
-        "name": p.name,
-        "value": p.value,
-        "std": p.std,
-        "rel_std_percent": p.rel_std_percent,
-    })
-}
-
-fn method_json(m: &MethodResult) -> serde_json::Value {
-    let mut v = json!({
-        "method": m.method.name(),
-        "friction": m.friction.name(),
-        "parameters": m.parameters.iter().map(parameter_json).collect::<Vec<_>>(),
-        "relative_error_percent": m.relative_error_percent,
-        "condition_number": m.condition_number,
-        "badly_identified": m.parameters.iter().filter(|p| p.is_badly_identified()).map(|p| p.name.clone()).collect::<Vec<_>>(),
-        "replay": errors_json(&m.replay),
-    });
-    if let (Some(o), Some(n)) = (v.as_object_mut(), m.simulations) {
-        o.insert("simulations".into(), json!(n));
-    }
-    v
-}
-
-/// `identification.json`.
-pub fn identification_json(exp: &Experiment, id: &Identification) -> serde_json::Value {
-    let u = exp.axis.units();
-    let c = id.chosen();
-    let mut v = json!({
-        "experiment": exp.name,
-        "units": {"position": u.position_unit(), "speed": u.speed_unit(), "force": u.torque_unit()},
-        "methods": id.methods.iter().map(method_json).collect::<Vec<_>>(),
-        "model": {"file": "model.toml", "method": c.method.name(), "friction": c.friction.name()},
-        "breakaway": {"positive": id.breakaway.0, "negative": id.breakaway.1},
-    });
-    if let (Some(o), serde_json::Value::Object(e)) = (v.as_object_mut(), errors_json(&c.replay)) {
-        o.extend(e);
-    }
-    if let (Some(o), Some((name, r))) = (v.as_object_mut(), &id.validation) {
-        let mut e = errors_json(r);
-        if let Some(eo) = e.as_object_mut() {
-            eo.insert("experiment".into(), json!(name));
-        }
-        o.insert("validation".into(), e);
-    }
-    v
-}
 
 /// The force figure (measured against IDIM-LS's reconstruction, residuals) and the friction
 /// curve of every method's model with the static-map points.
