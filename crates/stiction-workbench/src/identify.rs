@@ -97,6 +97,20 @@ impl Identification {
     pub fn chosen(&self) -> &MethodResult {
         &self.methods[self.chosen]
     }
+
+    /// The chosen model as written to its file: described by its method, its friction model and
+    /// the record it came from.
+    pub fn chosen_model(&self, exp: &Experiment) -> crate::identified::IdentifiedModel {
+        let c = self.chosen();
+        let mut model = c.model.clone();
+        model.description = format!(
+            "identified by {} ({} friction) from {}",
+            c.method.name(),
+            c.friction.name(),
+            exp.record.label()
+        );
+        model
+    }
 }
 
 /// The force at the sample instants as the central differences of the position see it, from the

@@ -966,7 +966,7 @@ pub(crate) fn check_shape(tree: &serde_json::Value) -> Result<(), String> {
 }
 
 /// A scenario file's text, read as [`load`] reads it (at most 16 MiB).
-pub(crate) fn read_text(path: &Path) -> Result<String, InputError> {
+pub fn read_text(path: &Path) -> Result<String, InputError> {
     read_capped(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))
 }
 

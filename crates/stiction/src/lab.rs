@@ -437,13 +437,7 @@ pub fn identify(
     dest.check()?;
     let id = stiction_workbench::identify::identify(&exp, other.as_ref())?;
     let c = id.chosen();
-    let mut model = c.model.clone();
-    model.description = format!(
-        "identified by {} ({} friction) from {}",
-        c.method.name(),
-        c.friction.name(),
-        exp.record.label()
-    );
+    let model = id.chosen_model(&exp);
     let model_text = model.to_toml();
     let compare_text = compare_scenario(&exp, &model);
     let id_svg = identification_svg(&exp, &id).map_err(Failure::Run)?;
