@@ -433,6 +433,26 @@ struct PySweep {
     seed: Option<u64>,
 }
 
+impl PySweep {
+    fn check_batch(&self, start: usize, stop: usize) -> PyResult<()> {
+        let total = self.sweep.spec().points();
+        if start > stop || stop > total {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "points {start}..{stop}: need 0 <= start <= stop <= {total} (the sweep's points)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The rows of the points `start..stop`, run in parallel, in point order.
+    fn batch(&self, start: usize, stop: usize) -> Vec<sweep::Row> {
+        (start..stop)
+            .into_par_iter()
+            .flat_map_iter(|i| self.sweep.point(i))
+            .collect()
+    }
+}
+
 #[pymethods]
 impl PySweep {
     /// `params`: `KEY=START:STOP:N`, `KEY=uniform:LO:HI` or `KEY=normal:MEAN:STD`, as
@@ -527,17 +547,9 @@ impl PySweep {
         start: usize,
         stop: usize,
     ) -> PyResult<Bound<'py, PyList>> {
-        let total = self.points();
-        if start > stop || stop > total {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "points {start}..{stop}: need 0 <= start <= stop <= {total} (the sweep's points)"
-            )));
-        }
+        self.check_batch(start, stop)?;
         let cols = py.detach(|| {
-            let rows: Vec<sweep::Row> = (start..stop)
-                .into_par_iter()
-                .flat_map_iter(|i| self.sweep.point(i))
-                .collect();
+            let rows = self.batch(start, stop);
             table_columns(&self.sweep.keys(), &rows)
         });
         columns_py(py, cols)
@@ -570,17 +582,9 @@ impl PySweep {
     /// The table of the points `start..stop` as CSV text, byte for byte what `stiction sweep`
     /// writes to `points.csv` for them.
     fn csv(&self, py: Python<'_>, start: usize, stop: usize) -> PyResult<String> {
-        let total = self.points();
-        if start > stop || stop > total {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "points {start}..{stop}: need 0 <= start <= stop <= {total} (the sweep's points)"
-            )));
-        }
+        self.check_batch(start, stop)?;
         py.detach(|| {
-            let rows: Vec<sweep::Row> = (start..stop)
-                .into_par_iter()
-                .flat_map_iter(|i| self.sweep.point(i))
-                .collect();
+            let rows = self.batch(start, stop);
             let mut out = Vec::new();
             let keys = self.sweep.keys();
             let mut t =
