@@ -413,6 +413,70 @@ class Sweep:
                 f.write(text)
         return text
 
+    def summary(self, table: Any = None, metric: Optional[str] = None) -> List[Dict[str, Any]]:
+        """Per structure, over ``table`` (``rows()`` by default) for ``metric`` (default the
+        scenario's headline): the rows per status, ``applies`` (ok rows where the metric
+        applies), ``worst`` (the largest ``|v|``, the first such point on a tie, with its
+        value, point and key values), ``p95`` (the 95th percentile of ``|v|`` by nearest rank,
+        the ``ceil(0.95 n)``-th smallest), ``mean`` (of a flag, the share where it is true) and
+        ``first_failure``: the ``structures`` of ``stiction sweep``'s ``summary.json``."""
+        metric = self.scenario.headline if metric is None else metric
+        if metric not in _KINDS:
+            raise InputError(
+                f"metric must be one of {', '.join(_KINDS)}, got `{metric}`",
+                "metric",
+                f"must be one of {', '.join(_KINDS)}, got `{metric}`",
+            )
+        t = self.rows(frame=False) if table is None else table
+        def column(k: str, numeric: bool = False) -> Any:
+            c = t[k]
+            if hasattr(c, "to_numpy"):
+                # A DataFrame's nullable counts and flags: NA as NaN, flags as 0 and 1.
+                return c.to_numpy(dtype="float64", na_value=np.nan) if numeric else c.to_numpy()
+            return np.asarray(c, dtype="float64") if numeric else np.asarray(c)
+
+        cols = {k: column(k) for k in ["point", "structure", "status", "message"]}
+        cols[metric] = column(metric, numeric=True)
+        for k in self.keys:
+            cols[k] = column(k, numeric=True)
+        out = []
+        for name in self.structures:
+            mine = [i for i, s in enumerate(cols["structure"]) if s == name]
+            status = [str(cols["status"][i]) for i in mine]
+            counts = {s: status.count(s) for s in ("ok", "invalid", "impossible", "failed")}
+            first = next(
+                ({"point": int(cols["point"][i]), "status": st, "message": str(cols["message"][i])}
+                 for i, st in zip(mine, status) if st != "ok"),
+                None,
+            )
+            vals = []
+            for i, st in zip(mine, status):
+                v = float(cols[metric][i])
+                if st == "ok" and not math.isnan(v):
+                    vals.append((i, v))
+            entry: Dict[str, Any] = {
+                "name": name, "rows": len(mine), "status": counts, "applies": len(vals),
+                "worst": None, "p95": None, "mean": None, "first_failure": first,
+            }
+            if vals:
+                wi, wv = vals[0]
+                for i, v in vals[1:]:
+                    if abs(v) > abs(wv):
+                        wi, wv = i, v
+                entry["worst"] = {
+                    "value": wv,
+                    "point": int(cols["point"][wi]),
+                    "values": {k: float(cols[k][wi]) for k in self.keys},
+                }
+                mags = sorted(abs(v) for _, v in vals)
+                entry["p95"] = mags[-(-95 * len(mags) // 100) - 1]
+                total = 0.0
+                for _, v in vals:
+                    total += v
+                entry["mean"] = total / len(vals)
+            out.append(entry)
+        return out
+
     def __reduce__(self):
         return (_rebuild_sweep, (self.scenario, self.params, self.samples, self._seed_given()))
 

@@ -2,6 +2,7 @@
 table is the command line's `points.csv` byte for byte, shards make up the whole, and a point
 that cannot be designed is a row, not an error."""
 
+import json
 import threading
 import time
 
@@ -161,3 +162,24 @@ def test_sweeps_pickle(small_file):
     sw = Sweep(small_file, {"friction.static": ("uniform", 0.08, 0.1)}, samples=5, seed=2)
     back = pickle.loads(pickle.dumps(sw))
     assert back.to_csv() == sw.to_csv()
+
+
+@pytest.mark.parametrize("metric", ["final_error", "limit_cycle", "stick_phases", "iae"])
+def test_the_summary_is_the_command_lines(cli, tmp_path, metric):
+    # An independent implementation (sorting, sequential sums in Python) of what the command
+    # line computes while streaming (a radix selection over a spill file): equal exactly.
+    from conftest import SMALL as text
+
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    params = ["drive.tm_error=-0.5:0.5:5", "friction.static=uniform:0.0:0.12"]
+    cli("sweep", f, *sum((["--param", p] for p in params), []), "--samples", 8,
+        "--metric", metric, "--out", tmp_path / "out", "--quiet")
+    expected = json.loads((tmp_path / "out" / "summary.json").read_text())["structures"]
+    sw = Sweep(f, params, samples=8)
+    assert sw.summary(metric=metric) == expected
+    assert sw.summary(sw.rows(frame=False), metric) == expected
+    assert sw.summary(sw.rows(frame=True), metric) == expected
+    # Some draws fall below friction.coulomb (0.07): refused points, counted and named.
+    assert expected[0]["status"]["invalid"] > 0
+    assert expected[0]["first_failure"]["status"] == "invalid"
