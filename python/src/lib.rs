@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyList};
 use rayon::prelude::*;
 use stiction_workbench::sweep::{self, Param, Shard, Spec, SweepError};
-use stiction_workbench::{Failure, Format, Scenario, export, input, message, study};
+use stiction_workbench::{Failure, Format, Scenario, describe, export, input, message, study};
 
 /// Why a call failed, before it becomes a Python exception (built with the GIL held).
 enum Error {
@@ -577,6 +577,56 @@ impl PySweep {
             table_columns(&self.sweep.keys(), &rows)
         });
         columns_py(py, cols)
+    }
+
+    /// Runs shard `index/count` (every point when `count` is 1) into the folder `dir` (created;
+    /// it must be empty if it exists), streaming as `stiction sweep` does: `points.csv`,
+    /// `points.parquet` and `summary.json` (for `metric`, default the headline), the same bytes.
+    /// Returns `summary.json`'s text.
+    #[pyo3(signature = (dir, metric = None, index = 0, count = 1))]
+    fn write(
+        &self,
+        py: Python<'_>,
+        dir: PathBuf,
+        metric: Option<String>,
+        index: usize,
+        count: usize,
+    ) -> PyResult<String> {
+        let shard = Shard::parse(&format!("{index}/{count}"))
+            .map_err(|e| Error::of_sweep("", e).into_py(py))?;
+        py.detach(|| {
+            let label = dir.display().to_string();
+            if dir.exists() {
+                let empty = std::fs::read_dir(&dir)
+                    .map(|mut d| d.next().is_none())
+                    .unwrap_or(false);
+                if !empty {
+                    return Err(Error::input(
+                        "",
+                        format!("dir: {label} must be a new or empty folder"),
+                    ));
+                }
+            }
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| Error::Run(format!("cannot create {label}: {e}")))?;
+            let nominal = self.sweep.nominal();
+            let metric = metric.unwrap_or_else(|| nominal.headline.clone());
+            let header = self
+                .sweep
+                .header(&metric, &describe::setup_text(nominal))
+                .map_err(|e| Error::of_sweep("", e))?;
+            let mut out =
+                sweep::Output::create(&dir, header, shard).map_err(|e| Error::of_sweep("", e))?;
+            self.sweep
+                .run(shard, &|_| {}, &mut |rows| out.push(&rows))
+                .map_err(|e| Error::of_sweep("", e))?;
+            let fin = out.finish().map_err(|e| Error::of_sweep("", e))?;
+            let mut text = serde_json::to_string_pretty(&fin.summary_json)
+                .map_err(|e| Error::Run(e.to_string()))?;
+            text.push('\n');
+            Ok(text)
+        })
+        .map_err(|e: Error| e.into_py(py))
     }
 
     /// The table of the points `start..stop` as CSV text, byte for byte what `stiction sweep`

@@ -413,6 +413,20 @@ class Sweep:
                 f.write(text)
         return text
 
+    def write(
+        self,
+        dir: PathLike,
+        metric: Optional[str] = None,
+        shard: Optional[Tuple[int, int]] = None,
+    ) -> Dict[str, Any]:
+        """Runs the sweep (or the shard ``(I, N)``) into the folder ``dir`` (new or empty) as
+        ``stiction sweep`` does, streaming, so that memory does not grow with the points:
+        ``points.csv``, ``points.parquet`` and ``summary.json`` for ``metric`` (default the
+        headline), the same bytes as the command line's for the same file and parameters
+        (``stiction merge`` combines shards written here too). Returns the summary."""
+        i, n = (0, 1) if shard is None else shard
+        return json.loads(self._w.write(os.fspath(dir), metric, i, n))
+
     def summary(self, table: Any = None, metric: Optional[str] = None) -> List[Dict[str, Any]]:
         """Per structure, over ``table`` (``rows()`` by default) for ``metric`` (default the
         scenario's headline): the rows per status, ``applies`` (ok rows where the metric

@@ -183,3 +183,29 @@ def test_the_summary_is_the_command_lines(cli, tmp_path, metric):
     # Some draws fall below friction.coulomb (0.07): refused points, counted and named.
     assert expected[0]["status"]["invalid"] > 0
     assert expected[0]["first_failure"]["status"] == "invalid"
+
+
+def test_write_streams_the_command_lines_files(cli, tmp_path):
+    # points.csv, points.parquet and summary.json written by the package equal the command
+    # line's byte for byte (the same library streams them), for a whole sweep and a shard.
+    from conftest import SMALL as text
+
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    params = ["drive.tm_error=-0.5:0.5:3", "friction.static=uniform:0.0:0.12"]
+    args = sum((["--param", p] for p in params), []) + ["--samples", 3, "--metric", "iae", "--quiet"]
+    cli("sweep", f, *args, "--out", tmp_path / "cli")
+    cli("sweep", f, *args, "--shard", "1/2", "--out", tmp_path / "cli-shard")
+    sw = Sweep(f, params, samples=3)
+    summary = sw.write(tmp_path / "py", metric="iae")
+    sw.write(tmp_path / "py-shard", metric="iae", shard=(1, 2))
+    for a, b in [("cli", "py"), ("cli-shard", "py-shard")]:
+        for name in ("points.csv", "points.parquet", "summary.json"):
+            assert (tmp_path / a / name).read_bytes() == (tmp_path / b / name).read_bytes(), (a, name)
+    assert summary == json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert summary["structures"] == sw.summary(metric="iae")
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "x").write_text("")
+    with pytest.raises(InputError) as e:
+        sw.write(tmp_path / "full")
+    assert "empty" in e.value.message

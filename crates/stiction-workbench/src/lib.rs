@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod compensation;
+pub mod describe;
 pub mod experiment;
 pub mod export;
 pub mod identified;

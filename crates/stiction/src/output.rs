@@ -288,29 +288,7 @@ pub fn cell(v: Option<f64>) -> String {
     }
 }
 
-/// A number to 3 significant digits, one rule for every table and text: integers below 1e6 as
-/// they are (counts), `[0.01, 999.5)` in fixed notation with the decimals that give 3 significant
-/// digits (`0.0440`, `1.23`, `123`), anything else as `1.23e-5`, `1.23e4`.
-pub fn sig3(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    if x.fract() == 0.0 && x.abs() < 1e6 {
-        return format!("{x}");
-    }
-    let a = x.abs();
-    if (1e-2..999.5).contains(&a) {
-        // The rounded value decides the decimals: 9.996 has 3 significant digits as 10.0.
-        let e = a.log10().floor() as i32;
-        let mut decimals = (2 - e).max(0) as usize;
-        let rounded: f64 = format!("{a:.decimals$}").parse().unwrap_or(a);
-        if rounded >= 10f64.powi(e + 1) {
-            decimals = decimals.saturating_sub(1);
-        }
-        return format!("{x:.decimals$}");
-    }
-    format!("{x:.2e}")
-}
+pub use stiction_workbench::describe::sig3;
 
 /// Columns of the main metrics table.
 pub const MAIN_COLUMNS: [(&str, &str); 10] = [
@@ -793,33 +771,4 @@ pub fn design_table(
         "accepted".into(),
     ];
     (header, rows)
-}
-
-#[cfg(test)]
-mod sig3_tests {
-    use super::sig3;
-
-    #[test]
-    fn three_significant_digits_in_one_rule() {
-        for (x, want) in [
-            (0.0, "0"),
-            (56.0, "56"),
-            (0.044, "0.0440"),
-            (0.0123456, "0.0123"),
-            (0.123456, "0.123"),
-            (1.23456, "1.23"),
-            (12.3456, "12.3"),
-            (123.456, "123"),
-            (1234.56, "1.23e3"),
-            (999.6, "1.00e3"),
-            (9.996, "10.0"),
-            (0.09996, "0.100"),
-            (-0.5, "-0.500"),
-            (0.0012345, "1.23e-3"),
-            (12345.6, "1.23e4"),
-            (0.09999689416376312, "0.100"),
-        ] {
-            assert_eq!(sig3(x), want, "{x}");
-        }
-    }
 }

@@ -3,101 +3,12 @@
 
 use std::fmt::Write as _;
 
-use stiction_sim::FrictionModel;
 use stiction_workbench::Scenario;
 
 use crate::output::{cell, main_rows, sig3};
 use stiction_workbench::ScenarioResult;
-use stiction_workbench::export::mode_name;
 
-/// The friction model in words with its parameters.
-pub fn friction_text(f: &FrictionModel) -> String {
-    let g = sig3;
-    match f {
-        FrictionModel::None => "none".into(),
-        FrictionModel::CoulombViscous(c) => {
-            format!(
-                "Coulomb + viscous, mC = {}, kv = {}",
-                g(c.coulomb),
-                g(c.viscous)
-            )
-        }
-        FrictionModel::Karnopp(k) => format!(
-            "Karnopp static + Coulomb + viscous, mS = {}, mC = {}, kv = {}",
-            g(k.breakaway),
-            g(k.coulomb),
-            g(k.viscous)
-        ),
-        FrictionModel::Stribeck(c) => format!(
-            "Stribeck, mS = {}, mC = {}, kv = {}, wS = {}, exponent {}",
-            g(c.breakaway),
-            g(c.coulomb),
-            g(c.viscous),
-            g(c.stribeck_speed),
-            g(c.exponent)
-        ),
-        FrictionModel::LuGre(l) => format!(
-            "LuGre, sigma0 = {}, sigma1 = {}, sigma2 = {}, mS = {}, mC = {}, wS = {}, exponent {}",
-            g(l.sigma0),
-            g(l.sigma1),
-            g(l.sigma2),
-            g(l.curve.breakaway),
-            g(l.curve.coulomb),
-            g(l.curve.stribeck_speed),
-            g(l.curve.exponent)
-        ),
-    }
-}
-
-/// One line on the drive and the test.
-pub fn setup_text(sc: &Scenario) -> String {
-    let g = sig3;
-    let mut t = format!(
-        "{} mode, {} s; TM = {} s (design TM = {} s), TB = {} s, Tei = {} s, T = {} s",
-        mode_name(sc),
-        g(sc.duration),
-        g(sc.plant.tm),
-        g(sc.design_tm),
-        g(sc.plant.tb),
-        g(sc.plant.tei),
-        g(sc.engine.sample_time)
-    );
-    if let Some(l) = sc.plant.torque_limit {
-        let _ = write!(t, ", torque limit {}", g(l));
-    }
-    if let Some(q) = sc.engine.encoder_quantum {
-        let _ = write!(t, ", encoder quantum {}", g(q));
-    }
-    if let Some(n) = sc.engine.noise {
-        let _ = write!(t, ", position noise {} (seed {})", g(n.std_dev), n.seed);
-    }
-    if let Some(c) = sc.plant.cogging {
-        let _ = write!(
-            t,
-            ", cogging {} x sin(2 pi {} a + {})",
-            g(c.amplitude),
-            g(c.periods_per_unit),
-            g(c.phase)
-        );
-    }
-    let _ = write!(t, "; friction: {}.", friction_text(&sc.friction));
-    let u = &sc.units;
-    if !u.is_per_unit() {
-        let _ = write!(
-            t,
-            " These are the per-unit model's values; results are in {} (position), {} (speed) \
-             and {} (torque), with the bases rated speed {} {} and rated torque {} {}.",
-            u.position_unit(),
-            u.speed_unit(),
-            u.torque_unit(),
-            g(u.speed_base),
-            u.speed_unit(),
-            g(u.torque_base),
-            u.torque_unit()
-        );
-    }
-    t
-}
+pub use stiction_workbench::describe::setup_text;
 
 /// The scenario name marked as simulated (once).
 pub fn labelled(name: &str) -> String {
