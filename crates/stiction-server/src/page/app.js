@@ -69,6 +69,12 @@ const STRUCTURE_KEYS = {
   te: ["Te", "t"], km: ["Km", "-"], tf: ["TF filter", "t"], teo: ["Teo observer", "t"],
   d2: ["D2", "-"], d3: ["D3", "-"], d4: ["D4", "-"],
 };
+// `[cogging]`: label, unit, default, slider range and scale (a function of T and TB).
+const COGGING = {
+  amplitude: ["amplitude", "torque", undefined, -0.5, 0.5, "lin"],
+  periods: ["periods", "per-pos", undefined, 0, (d) => 10 * d.tb / d.T, "log0"],
+  phase: ["phase", "rad", 0, -6.28, 6.28, "lin"],
+};
 const METRIC_COLUMNS = ["iae", "max_abs_error", "steady_state_error", "overshoot_percent",
   "settling_time", "stuck_time", "stick_phases", "limit_cycle_amplitude", "oscillation_amplitude",
   "speed_ripple_rms", "flat_spot_duration", "load_peak_deviation", "torque_noise_rms"];
@@ -125,7 +131,8 @@ function unitName(u) {
   const ref = (state.current.reference || {}).mode === "speed" ? U.speed : U.position;
   const map = { t: "s", pos: U.position, speed: U.speed, torque: U.torque,
     tps: U.per_unit ? "p.u." : `${U.torque}/(${U.speed})`, "-": "", ref,
-    "ref/s": `${ref}/s`, "pos/s": `${U.position}/s`, "pos/s^2": `${U.position}/s²` };
+    "ref/s": `${ref}/s`, "pos/s": `${U.position}/s`, "pos/s^2": `${U.position}/s²`,
+    "per-pos": `per ${U.position}` };
   return u in map ? map[u] : u;
 }
 
@@ -357,6 +364,31 @@ function signalControls(table, title, withMode) {
   return fs;
 }
 
+// The drive's sampling time and TB (the ranges relative to the drive); per-unit form.
+function driveTimes() {
+  const d = state.current.drive || {};
+  return { T: d.sample_time || 1e-3, tb: d.tb || 1 };
+}
+
+// A drive given by its data sheet (inertia or mass, rated values) or a file in physical units:
+// torques, speeds and positions are not per-unit there, so their sliders span a decade either
+// side of the value and the per-unit defaults are not shown.
+function dataSheet() {
+  const sc = state.current, d = sc.drive || {};
+  return !!sc.units || ["inertia", "mass", "rated_torque", "rated_force"].some((k) => d[k] !== undefined);
+}
+
+const DIMENSIONAL = new Set(["torque", "speed", "tps", "pos", "per-pos"]);
+
+// A number control whose range may depend on the drive (a function of T and TB), with relative
+// sliders for quantities in physical units.
+function keyControl(path, key, label, unit, def, min, max, scale) {
+  const d = driveTimes();
+  const at = (x) => (typeof x === "function" ? x(d) : x);
+  if (dataSheet() && DIMENSIONAL.has(unit)) return numberControl(path, key, label, unit, def, null, null, null);
+  return numberControl(path, key, label, unit, def, at(min), at(max), scale);
+}
+
 function structureControls() {
   const list = state.current.structure || DEFAULT_STRUCTURES;
   const fs = el("fieldset", {}, el("legend", {}, "Structures"));
@@ -432,7 +464,7 @@ function buildControls() {
   const drive = el("fieldset", {}, el("legend", {}, "Drive"));
   const d = sc.drive || {};
   // A drive given by its data sheet (inertia or mass, rated values) has no TM, TB keys.
-  const si = !!sc.units || ["inertia", "mass", "rated_torque", "rated_force"].some((k) => d[k] !== undefined);
+  const si = dataSheet();
   for (const [k, label, unit, def, min, max, scale] of DRIVE) {
     if (si && (k === "tm" || k === "tb" || k === "torque_limit")) continue;
     if (scale === "bool") drive.append(boolControl(`drive.${k}`, `drive.${k}`, label, def));
@@ -459,6 +491,21 @@ function buildControls() {
     fr.append(numberControl(`friction.${k}`, `friction.${k}`, label, unit, si ? undefined : (def === null ? undefined : def), si ? null : min, si ? null : max, si ? null : scale));
   }
   form.append(fr);
+
+  if (sc.cogging) {
+    const cg = el("fieldset", {}, el("legend", {}, "Cogging"));
+    for (const [k, [label, unit, def, min, max, scale]] of Object.entries(COGGING)) {
+      cg.append(keyControl(`cogging.${k}`, `cogging.${k}`, label, unit, def, min, max, scale));
+    }
+    cg.append(el("button", { type: "button", onclick: () => { delete state.current.cogging; rebuild(); } }, "remove the cogging"));
+    form.append(cg);
+  } else {
+    form.append(el("p", {}, el("button", { type: "button", onclick: () => {
+      // The virtual laboratory's cogging: 2 % torque, 36 periods per position unit.
+      state.current.cogging = { amplitude: 0.02, periods: 36 };
+      rebuild();
+    } }, "add cogging")));
+  }
 
   form.append(signalControls("reference", "Reference", true));
   if (sc.load) {
