@@ -69,6 +69,40 @@ const STRUCTURE_KEYS = {
   te: ["Te", "t"], km: ["Km", "-"], tf: ["TF filter", "t"], teo: ["Teo observer", "t"],
   d2: ["D2", "-"], d3: ["D3", "-"], d4: ["D4", "-"],
 };
+// The compensation methods of a structure (README "Compensation methods"), the keys each takes
+// by model or measure, and the tables that may be empty (every key has a default).
+const METHODS = {
+  friction_feedforward: "friction feedforward", lugre_observer: "LuGre observer",
+  reference_feedforward: "reference feedforward", hunting: "hunting measure", dither: "dither",
+};
+const KEEP_EMPTY = new Set(["friction_feedforward", "lugre_observer", "reference_feedforward"]);
+const FF_MODELS = {
+  coulomb: ["coulomb", "level", "zero_speed_band"],
+  "coulomb-viscous": ["coulomb", "viscous", "level", "zero_speed_band"],
+  stribeck: ["static", "coulomb", "viscous", "stribeck_speed", "exponent", "level", "zero_speed_band"],
+};
+const LUGRE_OBSERVER = ["sigma0", "sigma1", "sigma2", "coulomb", "static", "stribeck_speed", "exponent", "level"];
+const HUNTING_MEASURES = {
+  freeze: ["band"], "dead-band": ["band"],
+  knock: ["band", "zone", "coulomb", "static", "max_amplitude", "max_pulse_samples", "rest_time", "rest_speed"],
+};
+// Keys of the methods that are not friction keys (those are as FRICTION): label, unit, slider
+// range and scale (the README's ranges; a function of the drive's `T` and `TB` for the ranges
+// that depend on them).
+const COMPENSATION = {
+  level: ["level", "-", 0, 10, "lin"],
+  zero_speed_band: ["zero-speed band wb", "speed", 0, 10, "log0"],
+  speed: ["kvf speed", "-", 0, 2, "lin"],
+  acceleration: ["kaf acceleration", "-", 0, 2, "lin"],
+  band: ["band ab", "pos", 1e-12, 1000, "log"],
+  zone: ["knock zone", "pos", 1e-12, 1000, "log"],
+  max_amplitude: ["largest pulse", "torque", 0, 1, "lin"],
+  max_pulse_samples: ["longest pulse", "samples", 1, 1000, "logint"],
+  rest_time: ["rest time", "t", (d) => d.T, (d) => 1000 * d.T, "log"],
+  rest_speed: ["rest speed", "speed", 0, 10, "log0"],
+  amplitude: ["amplitude", "torque", 0, 0.5, "lin"],
+  frequency: ["frequency", "Hz", (d) => 1e-3 / d.T, (d) => 0.5 / d.T, "log"],
+};
 // `[cogging]`: label, unit, default, slider range and scale (a function of T and TB).
 const COGGING = {
   amplitude: ["amplitude", "torque", undefined, -0.5, 0.5, "lin"],
@@ -167,25 +201,28 @@ function setPath(obj, path, value) {
   }
 }
 
-// Removes empty tables and the holes of arrays left by removed keys.
+const isEmptyTable = (x) => !!x && typeof x === "object" && !Array.isArray(x) && Object.keys(x).length === 0;
+
+// Removes empty tables (but not a compensation table whose keys all have defaults: empty, it is
+// the method at its defaults) and the holes of arrays left by removed keys.
 function tidy(v) {
-  if (Array.isArray(v)) {
-    return v.map(tidy).filter((x) => x !== undefined && !(x && typeof x === "object" && !Array.isArray(x) && Object.keys(x).length === 0));
-  }
+  if (Array.isArray(v)) return v.map(tidy).filter((x) => x !== undefined && !isEmptyTable(x));
   if (v && typeof v === "object") {
     for (const k of Object.keys(v)) {
       v[k] = tidy(v[k]);
-      if (v[k] === undefined) delete v[k];
-      else if (v[k] && typeof v[k] === "object" && !Array.isArray(v[k]) && Object.keys(v[k]).length === 0) delete v[k];
+      if (v[k] === undefined || (isEmptyTable(v[k]) && !KEEP_EMPTY.has(k))) delete v[k];
     }
   }
   return v;
 }
 
-// Leaves of a scenario: tables by key, arrays of tables by 1-based index, other arrays whole.
+// Leaves of a scenario: tables by key (an empty table is a leaf `{}`), arrays of tables by
+// 1-based index, other arrays whole.
 function flatten(v, prefix, out) {
   out = out || new Map();
-  if (v && typeof v === "object" && !Array.isArray(v)) {
+  if (isEmptyTable(v) && prefix) {
+    out.set(prefix, {});
+  } else if (v && typeof v === "object" && !Array.isArray(v)) {
     for (const [k, x] of Object.entries(v)) flatten(x, prefix ? `${prefix}.${k}` : k, out);
   } else if (Array.isArray(v) && v.some((x) => x && typeof x === "object")) {
     v.forEach((x, i) => flatten(x, `${prefix}.${i + 1}`, out));
@@ -247,6 +284,7 @@ function readHash() {
 // Controls
 
 function sliderSpec(value, min, max, scale) {
+  if (scale === "logint") return { min, max, log: true, int: true };
   if (scale === "log" || scale === "log0") return { min, max, log: true, zero: scale === "log0" };
   if (scale === "lin") return { min, max, log: false };
   // A decade either side of the value (re-centred when the slider is released).
@@ -270,7 +308,7 @@ function fromSlider(x, s) {
   if (s.log) {
     if (s.zero && x === 0) return 0;
     const lo = Math.log10(Math.max(s.min, s.zero ? s.max * 1e-6 : s.min) || 1e-12), hi = Math.log10(s.max);
-    const v = Number((10 ** (lo + f * (hi - lo))).toPrecision(3));
+    const v = s.int ? Math.round(10 ** (lo + f * (hi - lo))) : Number((10 ** (lo + f * (hi - lo))).toPrecision(3));
     return s.signed ? -v : v;
   }
   return Number((s.min + f * (s.max - s.min)).toPrecision(4));
@@ -307,8 +345,9 @@ function numberControl(path, key, label, unit, def, min, max, scale) {
   });
   num.addEventListener("change", () => {
     if (num.value === "") { row.classList.add("default"); change(path, undefined); return; }
-    const v = Number(num.value);
+    const v = scale === "logint" ? Math.round(Number(num.value)) : Number(num.value);
     if (!Number.isFinite(v)) return;
+    if (scale === "logint") num.value = v;
     if (!scale) Object.assign(spec, sliderSpec(v));
     slider.value = toSlider(v, spec);
     row.classList.remove("default");
@@ -319,9 +358,18 @@ function numberControl(path, key, label, unit, def, min, max, scale) {
 
 function selectControl(path, key, label, options, def, onChange) {
   const value = valueAt(path);
-  const sel = el("select", { "aria-label": key, class: "wide" },
-    options.map((o) => el("option", { value: o, selected: (value !== undefined ? value : def) === o }, o)));
-  sel.addEventListener("change", () => (onChange ? onChange(sel.value) : change(path, sel.value, true)));
+  return choiceControl(key, label, options, value !== undefined ? value : def,
+    (v) => (onChange ? onChange(v) : change(path, v, true)));
+}
+
+// A select that is not one key of the scenario (or whose change rewrites more than its key);
+// an option is a value or [value, text].
+function choiceControl(key, label, options, value, onChange) {
+  const sel = el("select", { "aria-label": key, class: "wide" }, options.map((o) => {
+    const [v, text] = Array.isArray(o) ? o : [o, o];
+    return el("option", { value: v, selected: value === v }, text);
+  }));
+  sel.addEventListener("change", () => onChange(sel.value));
   return el("div", { class: "ctl", "data-key": key }, el("span", { class: "name" }, label), sel);
 }
 
@@ -380,6 +428,8 @@ function dataSheet() {
 
 const DIMENSIONAL = new Set(["torque", "speed", "tps", "pos", "per-pos"]);
 
+const refMode = () => ((state.current.reference || {}).mode === "speed" ? "speed" : "position");
+
 // A number control whose range may depend on the drive (a function of T and TB), with relative
 // sliders for quantities in physical units.
 function keyControl(path, key, label, unit, def, min, max, scale) {
@@ -387,6 +437,134 @@ function keyControl(path, key, label, unit, def, min, max, scale) {
   const at = (x) => (typeof x === "function" ? x(d) : x);
   if (dataSheet() && DIMENSIONAL.has(unit)) return numberControl(path, key, label, unit, def, null, null, null);
   return numberControl(path, key, label, unit, def, at(min), at(max), scale);
+}
+
+// The encoder quantum in position units, if the drive has an encoder.
+function encoderQuantum() {
+  const sc = state.current, d = sc.drive || {};
+  if (d.encoder_resolution > 0) return d.encoder_resolution;
+  if (d.encoder_counts > 0 && !sc.units) return 1 / d.encoder_counts;
+  return undefined;
+}
+
+// The plant's value of a friction key, as a compensation method takes it by default (the
+// coulomb model's breakaway is its Coulomb torque, LuGre's viscous term its sigma2).
+function plantFriction(k) {
+  const f = state.current.friction || {};
+  const model = f.model || "karnopp";
+  const keys = FRICTION_MODELS[model] || [];
+  const si = dataSheet();
+  const val = (key) => {
+    if (!keys.includes(key)) return undefined;
+    if (f[key] !== undefined) return f[key];
+    const def = FRICTION[key][2];
+    return si || def === null ? undefined : def;
+  };
+  switch (k) {
+    case "static": return model === "coulomb" ? val("coulomb") : val("static");
+    case "viscous": return model === "lugre" ? val("sigma2") : val("viscous");
+    case "sigma0": return model === "lugre" ? val("sigma0") : (si ? undefined : 1e5);
+    case "sigma1": return model === "lugre" ? f.sigma1 : undefined;
+    case "sigma2": return model === "lugre" ? val("sigma2") : val("viscous");
+    case "exponent": { const v = val("exponent"); return v === undefined ? 2 : v; }
+    default: return val(k);
+  }
+}
+
+// The default of a method's key as the README gives it, where the page can know it.
+function methodDefault(table, k, t) {
+  if (k in FRICTION) return plantFriction(k);
+  const si = dataSheet(), { T, tb } = driveTimes();
+  switch (k) {
+    case "level": return 1;
+    case "zero_speed_band": {
+      const q = encoderQuantum();
+      if (t.source !== "measured" || q === undefined) return 0;
+      return si ? undefined : Number((tb * q / T).toPrecision(3));
+    }
+    case "speed": return refMode() === "speed" ? 0 : 1;
+    case "acceleration": return 1;
+    case "band": return encoderQuantum();
+    case "max_amplitude": {
+      const ms = t.static !== undefined ? t.static : plantFriction("static");
+      const limit = (state.current.drive || {}).torque_limit;
+      return si || ms === undefined ? undefined : Math.min(2 * ms, limit === undefined ? Infinity : limit);
+    }
+    case "max_pulse_samples": return 10;
+    case "rest_time": return 0.01;
+    case "rest_speed": return 0;
+    default: return undefined;
+  }
+}
+
+const FF_DEFAULT_MODEL = () => (["stribeck", "lugre"].includes((state.current.friction || {}).model) ? "stribeck" : "coulomb-viscous");
+
+// A method's table as it is added: at its defaults, with the keys it requires (or that the
+// plant cannot give) set to a starting value.
+function newMethod(table) {
+  const si = dataSheet();
+  const t = {};
+  if (table === "friction_feedforward" || table === "lugre_observer") {
+    if (plantFriction("coulomb") === undefined && !si) t.coulomb = FRICTION.coulomb[2];
+    // LuGre with a breakaway hump needs a Stribeck speed the plant may not have.
+    if (table === "lugre_observer" && plantFriction("stribeck_speed") === undefined && !si) t.stribeck_speed = FRICTION.stribeck_speed[2];
+  } else if (table === "hunting") {
+    t.measure = "freeze";
+    if (encoderQuantum() === undefined) t.band = 1e-6;
+  } else if (table === "dither") {
+    const mc = plantFriction("coulomb");
+    t.amplitude = mc ? Number((mc / 2).toPrecision(3)) : 0.05;
+    t.frequency = Number((0.1 / driveTimes().T).toPrecision(3));
+  }
+  return t;
+}
+
+// The controls of one compensation method of structure `i`.
+function methodControls(i, table) {
+  const n = i + 1, p = `structure.${n}.${table}`, key = `structure[${n}].${table}`;
+  const t = state.current.structure[i][table] || {};
+  const box = el("div", { class: "method", "data-method": key },
+    el("div", { class: "head" }, el("span", {}, METHODS[table]),
+      el("button", { type: "button", title: `remove the ${METHODS[table]}`, onclick: () => {
+        delete state.current.structure[i][table];
+        rebuild();
+      } }, "×")));
+  const number = (k) => {
+    const [label, unit, , min, max, scale] = k in FRICTION ? FRICTION[k] : [COMPENSATION[k][0], COMPENSATION[k][1], null, ...COMPENSATION[k].slice(2)];
+    box.append(keyControl(`${p}.${k}`, `${key}.${k}`, label, unit, methodDefault(table, k, t), min, max, scale));
+  };
+  // A new model or measure keeps only the keys that apply to it.
+  const choose = (what, models, def, always) => selectControl(`${p}.${what}`, `${key}.${what}`, what, Object.keys(models), def, (v) => {
+    const old = state.current.structure[i][table] || {};
+    const keep = { [what]: v };
+    for (const k of [...always, ...models[v]]) if (old[k] !== undefined) keep[k] = old[k];
+    // A Stribeck curve needs a Stribeck speed the plant may not have.
+    if (v === "stribeck" && keep.stribeck_speed === undefined && plantFriction("stribeck_speed") === undefined && !dataSheet()) {
+      keep.stribeck_speed = FRICTION.stribeck_speed[2];
+    }
+    state.current.structure[i][table] = keep;
+    rebuild();
+  });
+  if (table === "friction_feedforward") {
+    const def = FF_DEFAULT_MODEL();
+    box.append(choose("model", FF_MODELS, def, ["source"]));
+    box.append(selectControl(`${p}.source`, `${key}.source`, "source", ["reference", "measured"], "reference"));
+    for (const k of FF_MODELS[t.model || def] || []) number(k);
+  } else if (table === "lugre_observer") {
+    box.append(selectControl(`${p}.source`, `${key}.source`, "source", ["reference", "measured"], "measured"));
+    for (const k of LUGRE_OBSERVER) number(k);
+  } else if (table === "reference_feedforward") {
+    number("speed");
+    number("acceleration");
+  } else if (table === "hunting") {
+    box.append(choose("measure", HUNTING_MEASURES, "freeze", []));
+    for (const k of HUNTING_MEASURES[t.measure] || []) number(k);
+  } else if (table === "dither") {
+    number("amplitude");
+    number("frequency");
+    box.append(selectControl(`${p}.waveform`, `${key}.waveform`, "waveform", ["sine", "square"], "sine"));
+  }
+  return box;
 }
 
 function structureControls() {
@@ -414,8 +592,8 @@ function structureControls() {
       if (v === "acceleration-feedback") st.estimator = "ideal";
       rebuild();
     }));
-    let keys = ["d2", "d3"];
-    if (s.kind === "acceleration-feedback") {
+    const b = s.kind === "acceleration-feedback";
+    if (b) {
       box.append(selectControl(`${p}.estimator`, `${key}.estimator`, "estimator", ["ideal", "difference", "filtered", "double-derivative", "observer"], "ideal", (v) => {
         materialize();
         const st = state.current.structure[i];
@@ -423,6 +601,9 @@ function structureControls() {
         for (const k of ["tf", "teo"]) delete st[k];
         rebuild();
       }));
+    }
+    let keys = ["d2", "d3"];
+    if (b) {
       keys = ["te", "km", "d2", "d3", "d4"];
       if (s.estimator === "filtered" || s.estimator === "double-derivative") keys.push("tf");
       if (s.estimator === "observer") keys.push("teo");
@@ -433,6 +614,16 @@ function structureControls() {
       const [label, unit] = STRUCTURE_KEYS[k];
       const ranges = { te: [1e-4, 0.1, "log"], km: [0, 5, "lin"], tf: [1e-5, 0.1, "log"], teo: [1e-5, 0.1, "log"], d2: [0.1, 1, "lin"], d3: [0.1, 1, "lin"], d4: [0.1, 1, "lin"] }[k];
       box.append(numberControl(`${p}.${k}`, `${key}.${k}`, label, unit, undefined, ...ranges));
+    }
+    for (const m of Object.keys(METHODS)) if (s[m] !== undefined) box.append(methodControls(i, m));
+    const absent = Object.keys(METHODS).filter((m) => s[m] === undefined);
+    if (absent.length) {
+      box.append(choiceControl(`${key}.add`, "add method", [["", "choose…"], ...absent.map((m) => [m, METHODS[m]])], "", (v) => {
+        if (!v) return;
+        materialize();
+        state.current.structure[i][v] = newMethod(v);
+        rebuild();
+      }));
     }
     fs.append(box);
   });
