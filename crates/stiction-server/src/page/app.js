@@ -69,6 +69,11 @@ const STRUCTURE_KEYS = {
   te: ["Te", "t"], km: ["Km", "-"], tf: ["TF filter", "t"], teo: ["Teo observer", "t"],
   d2: ["D2", "-"], d3: ["D3", "-"], d4: ["D4", "-"],
 };
+// Explicit gains of a structure (instead of its design): the speed controller's form and the
+// gains in the file's units and controller units. Their ranges are relative to the drive, so the
+// sliders span a decade either side of the value.
+const GAIN_KEYS = { ti: ["TI", "ti"], kw: ["Kw", "kw"], ka: ["Ka", "ka"], km: ["Km", "-"] };
+const SPEED_CONTROLLERS = { "i-p": ["ti", "kw"], pi: ["ti", "kw"], p: ["kw"] };
 // The compensation methods of a structure (README "Compensation methods"), the keys each takes
 // by model or measure, and the tables that may be empty (every key has a default).
 const METHODS = {
@@ -166,7 +171,9 @@ function unitName(u) {
   const map = { t: "s", pos: U.position, speed: U.speed, torque: U.torque,
     tps: U.per_unit ? "p.u." : `${U.torque}/(${U.speed})`, "-": "", ref,
     "ref/s": `${ref}/s`, "pos/s": `${U.position}/s`, "pos/s^2": `${U.position}/s²`,
-    "per-pos": `per ${U.position}` };
+    "per-pos": `per ${U.position}`,
+    ti: U.per_unit ? "s" : `${U.speed} s/ctl`, kw: U.per_unit ? "p.u." : `ctl/(${U.speed})`,
+    ka: U.per_unit ? "p.u." : "1/s" };
   return u in map ? map[u] : u;
 }
 
@@ -567,6 +574,32 @@ function methodControls(i, table) {
   return box;
 }
 
+// Explicit gains instead of the design: seeded with the torque gains of the structure's last
+// design, converted to controller units with its output gain, so the loop does not jump.
+function setGains(i, explicit) {
+  materialize();
+  const st = state.current.structure[i];
+  if (!explicit) {
+    for (const k of ["ti", "kw", "ka", "km", "speed_controller"]) delete st[k];
+    rebuild();
+    return;
+  }
+  const d = state.last && state.last.design.find((x) => x.name === st.name);
+  const g = st.output_gain || 1;
+  const r = (v) => Number(v.toPrecision(4));
+  for (const k of ["te", "km", "d2", "d3", "d4", "torque_noise_budget"]) delete st[k];
+  if (d && Number.isFinite(d.kw)) {
+    if (Number.isFinite(d.ti)) st.ti = r(d.ti * g);
+    st.kw = r(d.kw / g);
+    if (refMode() === "position" && Number.isFinite(d.ka)) st.ka = r(d.ka);
+    if (st.kind === "acceleration-feedback" && Number.isFinite(d.km)) st.km = r(d.km);
+  } else {
+    // No design to start from (the last request failed): the server names what is missing.
+    st.kw = 1;
+  }
+  rebuild();
+}
+
 function structureControls() {
   const list = state.current.structure || DEFAULT_STRUCTURES;
   const fs = el("fieldset", {}, el("legend", {}, "Structures"));
@@ -588,7 +621,7 @@ function structureControls() {
       materialize();
       const st = state.current.structure[i];
       st.kind = v;
-      for (const k of ["estimator", "te", "km", "tf", "teo", "d4"]) delete st[k];
+      for (const k of ["estimator", "te", "km", "tf", "teo", "d4", "torque_noise_budget"]) delete st[k];
       if (v === "acceleration-feedback") st.estimator = "ideal";
       rebuild();
     }));
@@ -598,10 +631,12 @@ function structureControls() {
         materialize();
         const st = state.current.structure[i];
         st.estimator = v;
-        for (const k of ["tf", "teo"]) delete st[k];
+        for (const k of ["tf", "teo", "torque_noise_budget"]) delete st[k];
         rebuild();
       }));
     }
+    const explicit = ["ti", "kw", "ka"].some((k) => s[k] !== undefined);
+    box.append(choiceControl(`${key}.gains`, "gains", ["designed", "explicit"], explicit ? "explicit" : "designed", (v) => setGains(i, v === "explicit")));
     let keys = ["d2", "d3"];
     if (b) {
       keys = ["te", "km", "d2", "d3", "d4"];
@@ -610,10 +645,33 @@ function structureControls() {
     } else if (s.kind === "disturbance-observer") {
       keys = ["tf", "d2", "d3"];
     }
+    if (explicit) {
+      // The gains replace te and the damping-optimum ratios; the filters keep their meaning.
+      const form = s.speed_controller || "i-p";
+      box.append(selectControl(`${p}.speed_controller`, `${key}.speed_controller`, "speed controller", Object.keys(SPEED_CONTROLLERS), "i-p", (v) => {
+        const st = state.current.structure[i];
+        st.speed_controller = v;
+        if (v === "p") delete st.ti;
+        rebuild();
+      }));
+      const gains = [...(SPEED_CONTROLLERS[form] || SPEED_CONTROLLERS["i-p"])];
+      if (refMode() === "position") gains.push("ka");
+      if (b) gains.push("km");
+      for (const k of gains) {
+        const [label, unit] = GAIN_KEYS[k];
+        box.append(k === "km" ? numberControl(`${p}.km`, `${key}.km`, label, unit, 0, 0, 5, "lin")
+          : numberControl(`${p}.${k}`, `${key}.${k}`, label, unit, undefined));
+      }
+      keys = keys.filter((k) => k === "tf" || k === "teo");
+    }
     for (const k of keys) {
       const [label, unit] = STRUCTURE_KEYS[k];
       const ranges = { te: [1e-4, 0.1, "log"], km: [0, 5, "lin"], tf: [1e-5, 0.1, "log"], teo: [1e-5, 0.1, "log"], d2: [0.1, 1, "lin"], d3: [0.1, 1, "lin"], d4: [0.1, 1, "lin"] }[k];
       box.append(numberControl(`${p}.${k}`, `${key}.${k}`, label, unit, undefined, ...ranges));
+    }
+    // The noise budget binds the searched defaults of the filtered estimators (9), (10).
+    if (b && !explicit && (s.estimator === "filtered" || s.estimator === "double-derivative")) {
+      box.append(keyControl(`${p}.torque_noise_budget`, `${key}.torque_noise_budget`, "noise budget", "torque", undefined, 1e-6, 100, "log"));
     }
     for (const m of Object.keys(METHODS)) if (s[m] !== undefined) box.append(methodControls(i, m));
     const absent = Object.keys(METHODS).filter((m) => s[m] === undefined);
