@@ -1,8 +1,10 @@
 //! The page in headless Chromium, driven over WebDriver (Debian's chromium-driver): it loads and
-//! draws, a slider moved with the keyboard changes the design table, a plot and the address, an
-//! uploaded scenario with an error shows the server's message, the console has no error, and a
-//! screenshot is saved. Skipped (and said so) without Chromium and its driver, unless
-//! `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a failure.
+//! draws, a slider moved with the keyboard changes the design table, a plot and the address, a
+//! friction feedforward added to a structure changes the metrics and the address (and a reload
+//! of the address shows it again), an uploaded scenario with an error shows the server's
+//! message, the console has no error, and a screenshot is saved. Skipped (and said so) without
+//! Chromium and its driver, unless `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a
+//! failure.
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
 use std::path::PathBuf;
@@ -55,6 +57,42 @@ where
         assert!(Instant::now() < end, "timed out waiting for {what}");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+}
+
+/// The headline metrics' text once the page is idle (no request in flight, the text the same
+/// twice in a row) and without an error shown; `None` while not.
+async fn settled_metrics(c: &fantoccini::Client) -> Option<String> {
+    let read = || async {
+        let busy = c
+            .find(Locator::Id("status"))
+            .await
+            .ok()?
+            .attr("class")
+            .await
+            .ok()?
+            .unwrap_or_default()
+            .contains("busy");
+        let error_hidden = c
+            .find(Locator::Id("error"))
+            .await
+            .ok()?
+            .attr("hidden")
+            .await
+            .ok()?
+            .is_some();
+        let text = c
+            .find(Locator::Id("metrics"))
+            .await
+            .ok()?
+            .text()
+            .await
+            .ok()?;
+        (!busy && error_hidden && !text.is_empty()).then_some(text)
+    };
+    let first = read().await?;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let second = read().await?;
+    (first == second).then_some(second)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -192,6 +230,89 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         .unwrap();
     assert!(tm > 0.0);
 
+    // Add a friction feedforward to structure A from the page: the request succeeds, the
+    // metrics change, the address carries the new table, its level slider moves it, and a
+    // reload of the address shows the same view.
+    let metrics_before = until("settled metrics", Duration::from_secs(30), || {
+        settled_metrics(&c)
+    })
+    .await;
+    c.find(Locator::Css("[data-key='structure[1].add'] select"))
+        .await
+        .unwrap()
+        .select_by_value("friction_feedforward")
+        .await
+        .unwrap();
+    let level = until(
+        "the friction feedforward's controls",
+        Duration::from_secs(10),
+        || {
+            let c = c.clone();
+            async move {
+                c.find(Locator::Css(
+                    "[data-key='structure[1].friction_feedforward.level'] input[type=range]",
+                ))
+                .await
+                .ok()
+            }
+        },
+    )
+    .await;
+    let metrics_ff = until(
+        "metrics with the feedforward",
+        Duration::from_secs(30),
+        || {
+            let c = c.clone();
+            let old = metrics_before.clone();
+            async move { settled_metrics(&c).await.filter(|m| *m != old) }
+        },
+    )
+    .await;
+    assert!(metrics_ff.starts_with("structure"), "{metrics_ff}");
+    let url = c.current_url().await.unwrap();
+    let fragment = url.fragment().unwrap_or_default().to_string();
+    assert!(
+        fragment.contains("structure.1.friction_feedforward="),
+        "the new table is in the address: {url}"
+    );
+    for _ in 0..10 {
+        level.send_keys(&Key::Left.to_string()).await.unwrap();
+    }
+    let metrics_level = until("metrics at a lower level", Duration::from_secs(30), || {
+        let c = c.clone();
+        let old = metrics_ff.clone();
+        async move { settled_metrics(&c).await.filter(|m| *m != old) }
+    })
+    .await;
+    let url = c.current_url().await.unwrap();
+    assert!(
+        url.fragment()
+            .unwrap_or_default()
+            .contains("structure.1.friction_feedforward.level=0.9"),
+        "the level is in the address: {url}"
+    );
+    c.refresh().await.unwrap();
+    until(
+        "the same metrics after a reload",
+        Duration::from_secs(30),
+        || {
+            let c = c.clone();
+            let want = metrics_level.clone();
+            async move { settled_metrics(&c).await.filter(|m| *m == want) }
+        },
+    )
+    .await;
+    let value = c
+        .find(Locator::Css(
+            "[data-key='structure[1].friction_feedforward.level'] input[type=number]",
+        ))
+        .await
+        .unwrap()
+        .prop("value")
+        .await
+        .unwrap();
+    assert_eq!(value.as_deref(), Some("0.9"));
+
     // Upload a scenario with a bad value: the server's message appears, its control is marked.
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
@@ -249,6 +370,15 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         .collect();
     assert!(errors.is_empty(), "console errors: {errors:?}");
 
+    // The screenshot shows the friction feedforward's controls (the upload failed: the view is
+    // the one before it), the controls' panel scrolled to them and the page not.
+    c.execute(
+        "const m = document.querySelector(\"[data-method='structure[1].friction_feedforward']\");\
+         document.getElementById('controls').scrollTop = m.offsetTop - 250;",
+        vec![],
+    )
+    .await
+    .unwrap();
     let png = c.screenshot().await.unwrap();
     let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("stiction-serve-page.png");
     std::fs::write(&shot, &png).unwrap();
