@@ -322,108 +322,394 @@ fn low_frequency_stiffness(t: &Tuning) -> f64 {
     t.ka.unwrap_or(1.0) / t.ti
 }
 
+/// The `Km` grid of the searches, ascending: `KM_STEP, 2 KM_STEP, ..., KM_MAX`.
+fn km_grid() -> impl DoubleEndedIterator<Item = f64> + ExactSizeIterator {
+    (1..(KM_MAX / KM_STEP).round() as usize + 1).map(|i| i as f64 * KM_STEP)
+}
+
+/// One default search: what the request fixes and what the rule looks for.
+struct Search<'a> {
+    req: &'a DesignRequest,
+    optimum: &'a DampingOptimum,
+    damping: f64,
+    limit: Option<Limit>,
+    explicit: bool,
+    fixed_free: Option<FreeParameter>,
+    filter: Option<f64>,
+}
+
 /// Resolves the filter constant and the free parameter of B (`free` is `FreeParameter::None` for
 /// A and C). Returns the filters and the free parameter to use.
+///
+/// The searches of `Km` visit their candidates from the stiffest down and stop at the first that
+/// the rule must pick ([`Search::fast`]); where that order cannot decide (a candidate's analysis
+/// fails, or no candidate is admissible) the whole grid is scanned in the rule's order
+/// ([`Search::exhaustive`]), which then words the error. Both give the same choice.
 pub fn resolve(
     req: &DesignRequest,
     optimum: &DampingOptimum,
     min_damping: f64,
 ) -> Result<(Filters, FreeParameter), DesignError> {
-    let damping = DEFAULT_TARGET_DAMPING.max(min_damping);
-    let t = req.drive.sample_time;
-    let s = req.structure;
-    let is_b = matches!(s, Structure::AccelerationFeedback(_));
-    let given_free = match (req.te, req.km) {
-        (Some(te), _) => Some(FreeParameter::Te(te)),
-        (None, Some(km)) => Some(FreeParameter::Km(km)),
-        _ => None,
-    };
-    // Explicit gains: only the filter may need a default; its rule uses the structure's Table I
-    // design (the explicit gains are checked afterwards).
-    let explicit = req.gains.is_some();
-    let fixed_free = if !is_b {
-        Some(FreeParameter::None)
-    } else if explicit {
-        // Filter default for explicit gains: the one Table I would pair with Km = the given km.
-        Some(FreeParameter::Km(req.gains.map_or(0.0, |g| g.km)))
-    } else {
-        given_free
-    };
-    let filter = given_filter(req);
-    // The budget limits the searched defaults of (9) and (10); explicit gains have none.
-    let limit = if explicit {
-        None
-    } else {
-        search_limit(req, optimum)?
-    };
-    let mut judge = Judge::new(req, optimum, damping, limit);
-    let filter_field = match s {
-        Structure::DisturbanceObserver => "tf",
-        Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => "tf1",
-        Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => "tf2",
-        Structure::AccelerationFeedback(EstimatorKind::Observer) => "teo",
-        _ => "km",
-    };
-    let n_max = if s == Structure::DisturbanceObserver {
-        MAX_FILTER_MULTIPLE_C
-    } else {
-        MAX_FILTER_MULTIPLE_B
-    };
-    let km_grid = || (1..=((KM_MAX / KM_STEP).round() as usize)).map(|i| i as f64 * KM_STEP);
-    if s == Structure::AccelerationFeedback(EstimatorKind::Observer)
-        && filter.is_none()
-        && !explicit
-    {
-        let grid: Vec<f64> = km_grid().collect();
-        return observer_default(&mut judge, fixed_free, &grid);
+    let search = Search::new(req, optimum, min_damping)?;
+    match search.fast() {
+        Some(found) => Ok(found),
+        None => search.exhaustive(),
     }
-    match (has_filter(s), filter, fixed_free) {
-        // Nothing to choose.
-        (false, _, Some(free)) => Ok((Filters::default(), free)),
-        (true, Some(v), Some(free)) => Ok((with_filter(s, Some(v)), free)),
-        // Filter alone: smallest admissible.
-        (true, None, Some(free)) => {
-            for n in 1..=n_max {
-                let f = with_filter(s, Some(n as f64 * t));
-                if judge.admissible(&f, free)?.is_some() {
-                    return Ok((f, free));
-                }
-            }
-            if explicit {
-                // The user's gains are analysed (and flagged) anyway; fall back to the slowest.
-                return Ok((with_filter(s, Some(n_max as f64 * t)), free));
-            }
-            Err(judge.nothing_found(filter_field, (t, n_max as f64 * t), given(free)))
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        req: &'a DesignRequest,
+        optimum: &'a DampingOptimum,
+        min_damping: f64,
+    ) -> Result<Self, DesignError> {
+        let damping = DEFAULT_TARGET_DAMPING.max(min_damping);
+        let is_b = matches!(req.structure, Structure::AccelerationFeedback(_));
+        let given_free = match (req.te, req.km) {
+            (Some(te), _) => Some(FreeParameter::Te(te)),
+            (None, Some(km)) => Some(FreeParameter::Km(km)),
+            _ => None,
+        };
+        // Explicit gains: only the filter may need a default; its rule uses the structure's Table I
+        // design (the explicit gains are checked afterwards).
+        let explicit = req.gains.is_some();
+        let fixed_free = if !is_b {
+            Some(FreeParameter::None)
+        } else if explicit {
+            // Filter default for explicit gains: the one Table I would pair with Km = the given km.
+            Some(FreeParameter::Km(req.gains.map_or(0.0, |g| g.km)))
+        } else {
+            given_free
+        };
+        // The budget limits the searched defaults of (9) and (10); explicit gains have none.
+        let limit = if explicit {
+            None
+        } else {
+            search_limit(req, optimum)?
+        };
+        Ok(Self {
+            req,
+            optimum,
+            damping,
+            limit,
+            explicit,
+            fixed_free,
+            filter: given_filter(req),
+        })
+    }
+
+    fn judge(&self) -> Judge<'a> {
+        Judge::new(self.req, self.optimum, self.damping, self.limit)
+    }
+
+    fn n_max(&self) -> usize {
+        if self.req.structure == Structure::DisturbanceObserver {
+            MAX_FILTER_MULTIPLE_C
+        } else {
+            MAX_FILTER_MULTIPLE_B
         }
-        // Km alone: largest admissible.
-        (hf, v, None) if !hf || v.is_some() => {
-            let f = with_filter(s, v);
-            let mut best = None;
+    }
+
+    fn is_observer_default(&self) -> bool {
+        self.req.structure == Structure::AccelerationFeedback(EstimatorKind::Observer)
+            && self.filter.is_none()
+            && !self.explicit
+    }
+
+    /// The choice of the searches over `Km` by visiting the candidates in an order that lets the
+    /// search stop early; `None` where this cannot decide (a candidate's analysis failed, nothing
+    /// is admissible, a stiffness is not finite) or there is no such search. A `Some` is the
+    /// choice of [`Search::exhaustive`] whenever that finds one.
+    fn fast(&self) -> Option<(Filters, FreeParameter)> {
+        let s = self.req.structure;
+        if self.is_observer_default() {
+            return match self.fixed_free {
+                None => self.fast_observer(),
+                Some(_) => None,
+            };
+        }
+        match (has_filter(s), self.filter, self.fixed_free) {
+            // Km alone: the largest admissible is the first admissible from the top.
+            (hf, v, None) if !hf || v.is_some() => {
+                let f = with_filter(s, v);
+                let (_, free) = largest_km(&mut self.judge(), &f).ok()??;
+                Some((f, free))
+            }
+            (true, None, None) => self.fast_both(),
+            _ => None,
+        }
+    }
+
+    /// The observer's rule with `Km` free ([`observer_default`]), the largest admissible `Km` of
+    /// each `Teo` found from the top.
+    fn fast_observer(&self) -> Option<(Filters, FreeParameter)> {
+        let req = self.req;
+        let t = req.drive.sample_time;
+        let ideal = Structure::AccelerationFeedback(EstimatorKind::Ideal);
+        let mut judge = self.judge();
+        for n in 1..=MAX_FILTER_MULTIPLE_B {
+            let f = with_filter(req.structure, Some(n as f64 * t));
+            let Some((tuning, free)) = largest_km(&mut judge, &f).ok()? else {
+                continue;
+            };
+            let own = noise_gain(req, req.structure, &tuning, &f).ok()?;
+            let reference = noise_gain(req, ideal, &tuning, &Filters::default()).ok()?;
+            if own <= OBSERVER_NOISE_RATIO * reference {
+                return Some((f, free));
+            }
+        }
+        None
+    }
+
+    /// The rule for a filter and `Km` both free: the admissible pair of largest low-frequency
+    /// stiffness, ties (within a relative `1e-12`) to the pair met first in the order of
+    /// [`Search::exhaustive`] (filter, then `Km`, ascending).
+    ///
+    /// The stiffness of a candidate follows from Table I alone, so the candidates are judged from
+    /// the stiffest down. Let `k*` be the stiffness of the first admissible one and `T <= k*` the
+    /// first stiffness from there down with a gap below it: the next smaller stiffness `k'` has
+    /// `k' (1 + 1e-12) < T`. Every candidate above `k*` is refused; those from `k*` down to `T`
+    /// are judged. The exhaustive scan's best so far is replaced by any candidate of at least
+    /// `T` while it is below `T` (it is then below `T / (1 + 1e-12)`), and never by one below `T`
+    /// once it is at least `T`: its choice is that of the same scan over the admissible
+    /// candidates of at least `T` alone, which is what is returned.
+    fn fast_both(&self) -> Option<(Filters, FreeParameter)> {
+        let req = self.req;
+        let s = req.structure;
+        let t = req.drive.sample_time;
+        let n_max = self.n_max();
+        let grid = km_grid();
+        let per_filter = grid.len();
+        // (stiffness, index in the exhaustive order)
+        let mut order: Vec<(f64, usize)> = Vec::with_capacity(n_max * per_filter);
+        for n in 1..=n_max {
+            let f = with_filter(s, Some(n as f64 * t));
+            let ts = sum_of_small_time_constants(&req.drive, s, &f);
             for km in km_grid() {
-                if judge.admissible(&f, FreeParameter::Km(km))?.is_some() {
-                    best = Some(km);
+                let tu = table_one(
+                    req.mode,
+                    self.optimum,
+                    req.drive.tm,
+                    req.drive.tb,
+                    ts,
+                    FreeParameter::Km(km),
+                )
+                .ok()?;
+                let k = low_frequency_stiffness(&tu);
+                if !(k.is_finite() && k > 0.0) {
+                    return None;
                 }
+                order.push((k, order.len()));
             }
-            best.map(|km| (f, FreeParameter::Km(km))).ok_or_else(|| {
-                judge.nothing_found("km", (KM_STEP, KM_MAX), v.map(|v| (filter_field, v)))
-            })
         }
-        // Both: largest low-frequency stiffness.
-        (_, _, None) => {
-            let mut best: Option<(f64, Filters, f64)> = None;
-            for n in 1..=n_max {
-                let f = with_filter(s, Some(n as f64 * t));
+        // Stiffest first; equal stiffness in the exhaustive order (a stable sort).
+        order.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let candidate = |index: usize| {
+            let n = index / per_filter + 1;
+            let km = (index % per_filter + 1) as f64 * KM_STEP;
+            (with_filter(s, Some(n as f64 * t)), km)
+        };
+        let tie = 1.0 + 1e-12;
+        let mut judge = self.judge();
+        let mut admitted: Vec<(usize, f64)> = Vec::new();
+        for (j, &(k, index)) in order.iter().enumerate() {
+            // Above the first admissible, or not yet past a gap below it.
+            if admitted.is_empty() || order[j - 1].0 <= k * tie {
+                let (f, km) = candidate(index);
+                if let Some(tu) = judge.admissible(&f, FreeParameter::Km(km)).ok()? {
+                    admitted.push((index, low_frequency_stiffness(&tu)));
+                }
+            } else {
+                break;
+            }
+        }
+        // The exhaustive scan over what was admitted, in its order.
+        admitted.sort_by_key(|&(index, _)| index);
+        let mut best: Option<(f64, usize)> = None;
+        for (index, k) in admitted {
+            if best.as_ref().is_none_or(|b| k > b.0 * tie) {
+                best = Some((k, index));
+            }
+        }
+        let (f, km) = candidate(best?.1);
+        Some((f, FreeParameter::Km(km)))
+    }
+
+    /// Every candidate in the rule's order (filter, then `Km`, ascending); the first failing
+    /// analysis is the error, and a search that finds nothing says what it saw.
+    fn exhaustive(&self) -> Result<(Filters, FreeParameter), DesignError> {
+        let req = self.req;
+        let t = req.drive.sample_time;
+        let s = req.structure;
+        let (explicit, fixed_free, filter) = (self.explicit, self.fixed_free, self.filter);
+        let mut judge = self.judge();
+        let filter_field = match s {
+            Structure::DisturbanceObserver => "tf",
+            Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => "tf1",
+            Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => "tf2",
+            Structure::AccelerationFeedback(EstimatorKind::Observer) => "teo",
+            _ => "km",
+        };
+        let n_max = self.n_max();
+        if self.is_observer_default() {
+            let grid: Vec<f64> = km_grid().collect();
+            return observer_default(&mut judge, fixed_free, &grid);
+        }
+        match (has_filter(s), filter, fixed_free) {
+            // Nothing to choose.
+            (false, _, Some(free)) => Ok((Filters::default(), free)),
+            (true, Some(v), Some(free)) => Ok((with_filter(s, Some(v)), free)),
+            // Filter alone: smallest admissible.
+            (true, None, Some(free)) => {
+                for n in 1..=n_max {
+                    let f = with_filter(s, Some(n as f64 * t));
+                    if judge.admissible(&f, free)?.is_some() {
+                        return Ok((f, free));
+                    }
+                }
+                if explicit {
+                    // The user's gains are analysed (and flagged) anyway; fall back to the slowest.
+                    return Ok((with_filter(s, Some(n_max as f64 * t)), free));
+                }
+                Err(judge.nothing_found(filter_field, (t, n_max as f64 * t), given(free)))
+            }
+            // Km alone: largest admissible.
+            (hf, v, None) if !hf || v.is_some() => {
+                let f = with_filter(s, v);
+                let mut best = None;
                 for km in km_grid() {
-                    if let Some(tu) = judge.admissible(&f, FreeParameter::Km(km))? {
-                        let k = low_frequency_stiffness(&tu);
-                        if best.as_ref().is_none_or(|b| k > b.0 * (1.0 + 1e-12)) {
-                            best = Some((k, f, km));
+                    if judge.admissible(&f, FreeParameter::Km(km))?.is_some() {
+                        best = Some(km);
+                    }
+                }
+                best.map(|km| (f, FreeParameter::Km(km))).ok_or_else(|| {
+                    judge.nothing_found("km", (KM_STEP, KM_MAX), v.map(|v| (filter_field, v)))
+                })
+            }
+            // Both: largest low-frequency stiffness.
+            (_, _, None) => {
+                let mut best: Option<(f64, Filters, f64)> = None;
+                for n in 1..=n_max {
+                    let f = with_filter(s, Some(n as f64 * t));
+                    for km in km_grid() {
+                        if let Some(tu) = judge.admissible(&f, FreeParameter::Km(km))? {
+                            let k = low_frequency_stiffness(&tu);
+                            if best.as_ref().is_none_or(|b| k > b.0 * (1.0 + 1e-12)) {
+                                best = Some((k, f, km));
+                            }
                         }
                     }
                 }
+                best.map(|(_, f, km)| (f, FreeParameter::Km(km)))
+                    .ok_or_else(|| judge.nothing_found("km", (KM_STEP, KM_MAX), None))
             }
-            best.map(|(_, f, km)| (f, FreeParameter::Km(km)))
-                .ok_or_else(|| judge.nothing_found("km", (KM_STEP, KM_MAX), None))
         }
+    }
+}
+
+/// The largest admissible `Km` of the grid with filters `f` and its tuning: the grid from the top,
+/// the first admissible one.
+fn largest_km(
+    judge: &mut Judge<'_>,
+    f: &Filters,
+) -> Result<Option<(Tuning, FreeParameter)>, DesignError> {
+    for km in km_grid().rev() {
+        let free = FreeParameter::Km(km);
+        if let Some(tu) = judge.admissible(f, free)? {
+            return Ok(Some((tu, free)));
+        }
+    }
+    Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimum::LoopMode;
+    use crate::plant::Drive;
+
+    /// A small deterministic generator (splitmix64).
+    struct SplitMix(u64);
+
+    impl SplitMix {
+        fn next(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+        fn pick<T: Copy>(&mut self, v: &[T]) -> T {
+            v[(self.next() % v.len() as u64) as usize]
+        }
+        /// Log-uniform in `[lo, hi]`.
+        fn log(&mut self, lo: f64, hi: f64) -> f64 {
+            let u = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
+            lo * (hi / lo).powf(u)
+        }
+    }
+
+    /// The early-stopping searches choose what the scan of the whole grid chooses, and decline
+    /// (so that the scan decides and words the error) wherever the scan finds nothing.
+    #[test]
+    fn fast_searches_choose_what_the_whole_grid_scan_chooses() {
+        let b = |e| Structure::AccelerationFeedback(e);
+        let structures = [
+            b(EstimatorKind::Ideal),
+            b(EstimatorKind::Difference),
+            b(EstimatorKind::FilteredDifference),
+            b(EstimatorKind::DoubleDerivative),
+            b(EstimatorKind::Observer),
+        ];
+        let mut rng = SplitMix(7);
+        let (mut decided, mut declined) = (0, 0);
+        for case in 0..240 {
+            let t = rng.log(2.5e-4, 4e-3);
+            let drive = Drive {
+                tm: rng.log(0.001, 2.0),
+                tb: rng.pick(&[0.02, 1.0]),
+                tei: t * rng.log(0.1, 5.0),
+                sample_time: t,
+            };
+            let mode = rng.pick(&[LoopMode::Speed, LoopMode::Position]);
+            let mut req = DesignRequest::new(drive, mode, structures[case % structures.len()]);
+            if rng.next() % 3 == 0 {
+                req.encoder_quantum = Some(rng.log(1e-6, 1e-3));
+            }
+            req.min_damping = rng.pick(&[None, None, Some(0.45), Some(0.6), Some(0.7)]);
+            if rng.next() % 5 == 0 {
+                match req.structure {
+                    Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => {
+                        req.tf1 = Some(4.0 * t)
+                    }
+                    Structure::AccelerationFeedback(EstimatorKind::DoubleDerivative) => {
+                        req.tf2 = Some(3.0 * t)
+                    }
+                    _ => {}
+                }
+            }
+            let optimum = DampingOptimum::for_mode(mode);
+            let min_damping = req
+                .min_damping
+                .unwrap_or(crate::request::DEFAULT_MIN_DAMPING);
+            let Ok(search) = Search::new(&req, &optimum, min_damping) else {
+                continue;
+            };
+            let exhaustive = search.exhaustive();
+            match (search.fast(), exhaustive) {
+                (Some(fast), Ok(all)) => {
+                    assert_eq!(fast, all, "case {case}: {req:?}");
+                    decided += 1;
+                }
+                (None, _) => declined += 1,
+                (Some(fast), Err(e)) => {
+                    panic!("case {case}: {req:?}: chose {fast:?} where the scan fails: {e}")
+                }
+            }
+        }
+        assert!(
+            decided > 150 && declined > 10,
+            "{decided} decided, {declined} declined"
+        );
     }
 }
