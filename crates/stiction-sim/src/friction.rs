@@ -229,6 +229,19 @@ impl Default for Stribeck {
     }
 }
 
+/// `direction * v`, the product left out for the branches `direction = +-1` (the same bits: a
+/// sign change at most). On the slip right-hand side's chain of dependent operations.
+#[inline(always)]
+fn signed(direction: f64, v: f64) -> f64 {
+    if direction == 1.0 {
+        v
+    } else if direction == -1.0 {
+        -v
+    } else {
+        direction * v
+    }
+}
+
 /// Beyond `(|w|/wS)^d > 50` the Stribeck term `(mS - mC) exp(-(|w|/wS)^d) < 2e-22 (mS - mC)` is
 /// dropped (an absolute change far below every tolerance; it saves the exponential while sliding).
 const STRIBECK_CUTOFF: f64 = 50.0;
@@ -316,7 +329,7 @@ impl Friction for Stribeck {
     }
     #[inline]
     fn slip(&self, w: f64, direction: f64) -> f64 {
-        direction * self.level(w) + self.viscous * w
+        signed(direction, self.level(w)) + self.viscous * w
     }
     #[inline]
     fn slip_slope(&self, w: f64, direction: f64) -> f64 {

@@ -16,6 +16,7 @@ use crate::error::{LikelyCause, ParamError, SimError, WorkKind, positive};
 use crate::friction::{Friction, LuGre};
 use crate::ode;
 use crate::plant::{InitialState, Plant};
+use crate::signal::Signal;
 
 /// Friction mode of the plant at an instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -190,6 +191,9 @@ pub struct Hybrid<'p, F: Friction> {
     linear: Option<(f64, f64)>,
     load_constant: bool,
     load_linear: bool,
+    /// No load torque and no cogging (`m2 = m_cog = +0` everywhere): the slip right-hand side
+    /// leaves out their subtraction, which changes no bit (`x - 0 = x`).
+    unloaded: bool,
     inv_tei: f64,
     inv_tm: f64,
     inv_tb: f64,
@@ -244,6 +248,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             },
             load_constant: plant.load.is_piecewise_constant(),
             load_linear: plant.load.is_piecewise_linear(),
+            unloaded: plant.cogging.is_none()
+                && matches!(plant.load, Signal::Constant(v) if v.to_bits() == 0),
             inv_tei: 1.0 / plant.tei,
             inv_tm: 1.0 / plant.tm,
             inv_tb: 1.0 / plant.tb,
@@ -654,12 +660,19 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     // subexpressions such as the friction's exponential.
     #[inline(always)]
     fn rhs_slip(&self, t: f64, y: &[f64; 3], u: f64, dir: f64) -> [f64; 3] {
-        let m2 = self.plant.load.value_inlined(t);
-        let cog = self.plant.cogging_torque(y[2]);
         let mf = self.friction.slip(y[1], dir);
+        // The speed's rate is the end of each stage's chain of dependent operations: without
+        // load and cogging, two subtractions of +0 less.
+        let net = if self.unloaded {
+            y[0] - mf
+        } else {
+            let m2 = self.plant.load.value_inlined(t);
+            let cog = self.plant.cogging_torque(y[2]);
+            y[0] - mf - m2 - cog
+        };
         [
             (u - y[0]) * self.inv_tei,
-            (y[0] - mf - m2 - cog) * self.inv_tm,
+            net * self.inv_tm,
             y[1] * self.inv_tb,
         ]
     }
