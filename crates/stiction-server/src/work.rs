@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use serde_json::value::RawValue;
 use serde_json::{Value, json};
 use stiction_design::Design;
 use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, export};
@@ -14,29 +15,33 @@ use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, expo
 use crate::api::Deadline;
 use crate::error::ApiError;
 use crate::memo::Memo;
-use crate::traces::{self, Curves, Zoom};
+use crate::traces::{self, Zoom};
 
 /// A design and its row of the design table.
 type Designed = Result<(Design, Value), ScenarioError>;
 
-/// What a finished run leaves: its metrics (as `metrics.json` has them) and its reduced curves.
+/// What a finished run leaves: its metrics (as `metrics.json` has them) and its reduced curves,
+/// written as JSON in the worker that ran it (the answer only copies them).
 pub struct Outcome {
     /// `{name, structure, metrics}`.
     pub metrics: Value,
-    /// The whole run, reduced.
-    pub curves: Curves,
-    /// The zoom window, at full resolution where it fits.
-    pub zoom_curves: Curves,
+    /// The whole run, reduced ([`traces::Curves`] as JSON).
+    pub curves: Box<RawValue>,
+    /// The zoom window, at full resolution where it fits ([`traces::Curves`] as JSON).
+    pub zoom_curves: Box<RawValue>,
     /// The zoom window.
     pub zoom: Zoom,
 }
 
 impl Outcome {
     fn bytes(&self) -> usize {
-        // Seven arrays of 4 bytes per kept sample in each of the two curve sets, and the metrics.
-        28 * (self.curves.k.len() + self.zoom_curves.k.len()) + 4096
+        // The two curve sets as JSON text, and the metrics.
+        self.curves.get().len() + self.zoom_curves.get().len() + 4096
     }
 }
+
+/// A run's outcome, or the error of writing its curves as JSON (an internal error of the answer).
+type Written = Result<Arc<Outcome>, serde_json::Error>;
 
 /// The remembered designs and runs of one server.
 pub struct Memory {
@@ -96,10 +101,10 @@ impl Memory {
         i: usize,
         design: &Design,
         points: usize,
-    ) -> Result<Arc<Outcome>, ScenarioError> {
+    ) -> Result<Written, ScenarioError> {
         let key = run_key(sc, i, points);
         if let Some(o) = self.runs.get(&key) {
-            return Ok(o);
+            return Ok(Ok(o));
         }
         let run = sc.run_design(i, design.clone())?;
         let metrics = sc.checked_metrics(i, &run.trace)?;
@@ -107,15 +112,29 @@ impl Memory {
         let tr = &r.run.trace;
         let zoom = traces::zoom(sc, tr);
         let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
+        let json = |lo, hi| {
+            serde_json::value::to_raw_value(&traces::curves(
+                &r.run.structure,
+                sc,
+                tr,
+                lo,
+                hi,
+                points,
+            ))
+        };
+        let (curves, zoom_curves) = match (json(0, tr.len()), json(lo, hi)) {
+            (Ok(c), Ok(z)) => (c, z),
+            (Err(e), _) | (_, Err(e)) => return Ok(Err(e)),
+        };
         let o = Arc::new(Outcome {
             metrics: export::metrics_json(&r),
-            curves: traces::curves(&r.run.structure, sc, tr, 0, tr.len(), points),
-            zoom_curves: traces::curves(&r.run.structure, sc, tr, lo, hi, points),
+            curves,
+            zoom_curves,
             zoom,
         });
         // Only a finished run is remembered: a failure (the deadline among them) is not.
         self.runs.put(key, o.clone(), o.bytes());
-        Ok(o)
+        Ok(Ok(o))
     }
 }
 
@@ -195,7 +214,7 @@ struct Simulated<'a> {
     units: Value,
     design: Vec<&'a Value>,
     metrics: Vec<&'a Value>,
-    traces: Vec<&'a Curves>,
+    traces: Vec<&'a RawValue>,
     zoom: ZoomCurves<'a>,
 }
 
@@ -203,7 +222,7 @@ struct Simulated<'a> {
 struct ZoomCurves<'a> {
     #[serde(flatten)]
     window: &'a Zoom,
-    traces: Vec<&'a Curves>,
+    traces: Vec<&'a RawValue>,
 }
 
 /// Unit names of a scenario's results (`p.u.` in per-unit).
@@ -236,11 +255,17 @@ impl Memory {
         sc.engine.budget.deadline = Some(deadline.at);
         let done = per_structure(&sc, self, &|i, d| self.run(&sc, i, d, points))
             .map_err(|f| map(f, &sc))?;
+        let internal = |e: &serde_json::Error| ApiError::Internal {
+            message: format!("cannot write the answer: {e}"),
+        };
         let rows: Vec<&Value> = done
             .iter()
             .filter_map(|(d, _)| d.as_ref().as_ref().ok().map(|(_, row)| row))
             .collect();
-        let outcomes: Vec<&Outcome> = done.iter().map(|(_, o)| o.as_ref()).collect();
+        let mut outcomes: Vec<&Outcome> = Vec::with_capacity(done.len());
+        for (_, o) in &done {
+            outcomes.push(o.as_ref().map_err(internal)?.as_ref());
+        }
         let zoom = outcomes.first().map(|o| o.zoom.clone()).unwrap_or(Zoom {
             t0: 0.0,
             t1: sc.duration,
@@ -257,15 +282,13 @@ impl Memory {
             units: units_json(&sc),
             design: rows,
             metrics: outcomes.iter().map(|o| &o.metrics).collect(),
-            traces: outcomes.iter().map(|o| &o.curves).collect(),
+            traces: outcomes.iter().map(|o| &*o.curves).collect(),
             zoom: ZoomCurves {
                 window: &zoom,
-                traces: outcomes.iter().map(|o| &o.zoom_curves).collect(),
+                traces: outcomes.iter().map(|o| &*o.zoom_curves).collect(),
             },
         };
-        serde_json::to_vec(&body).map_err(|e| ApiError::Internal {
-            message: format!("cannot write the answer: {e}"),
-        })
+        serde_json::to_vec(&body).map_err(|e| internal(&e))
     }
 
     /// Every structure's CSV (the command line's columns and units) in one file, a first
