@@ -156,6 +156,17 @@ impl ClosedLoop {
     /// around the ZOH plant of `drive`.
     pub fn new(drive: &Drive, mode: LoopMode, cascade: &Cascade<f64>) -> Result<Self, DesignError> {
         drive.validate()?;
+        Self::around(drive, mode, cascade, drive.zoh())
+    }
+
+    /// [`ClosedLoop::new`] around `plant`, the ZOH plant of `drive` (`drive.zoh()`, validated):
+    /// a search that builds many loops on one drive discretizes it once.
+    pub(crate) fn around(
+        drive: &Drive,
+        mode: LoopMode,
+        cascade: &Cascade<f64>,
+        plant: crate::plant::ZohPlant,
+    ) -> Result<Self, DesignError> {
         let mut cascade = *cascade;
         cascade.speed_controller.output_limit = None;
         match (&cascade.mode, mode) {
@@ -174,7 +185,7 @@ impl ClosedLoop {
         CascadeState::default().position_like(&cascade, &mut position_like);
         let pr = Prober {
             mode,
-            plant: drive.zoh(),
+            plant,
             cascade: &cascade,
             nc,
             position_like,

@@ -21,8 +21,12 @@
 use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
 use crate::error::{DefaultSearch, DesignError};
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
+use crate::plant::ZohPlant;
 use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
-use crate::tuning::{ControllerForm, coefficients, sum_of_small_time_constants};
+use crate::tuning::{
+    ControllerForm, FilterCoefficients, coefficients_with, filter_coefficients,
+    sum_of_small_time_constants,
+};
 use stiction_control::SpeedControllerForm;
 
 /// Damping demanded of a loop chosen by a default rule (stricter than the acceptance limit, so a
@@ -105,6 +109,7 @@ struct Judge<'a> {
     over_budget: bool,
     /// The best least damping of a stable candidate loop so far.
     best_damping: Option<f64>,
+    loops: Loops,
 }
 
 impl<'a> Judge<'a> {
@@ -122,6 +127,7 @@ impl<'a> Judge<'a> {
             least_noise: f64::INFINITY,
             over_budget: false,
             best_damping: None,
+            loops: Loops::default(),
         }
     }
 
@@ -139,7 +145,7 @@ impl<'a> Judge<'a> {
             Err(DesignError::NegativeKm { .. }) => return Ok(None),
             Err(e) => return Err(e),
         };
-        let lp = candidate_loop(req, req.structure, &tuning, filters)?;
+        let lp = self.loops.build(req, req.structure, &tuning, filters)?;
         let check = LoopCheck::of(&lp, self.damping)?;
         if check.max_pole_magnitude < 1.0 {
             self.best_damping = Some(
@@ -191,16 +197,44 @@ impl<'a> Judge<'a> {
     }
 }
 
-/// The exact loop of a candidate (the search's controller form).
-fn candidate_loop(
-    req: &DesignRequest,
-    structure: Structure,
-    tuning: &Tuning,
-    filters: &Filters,
-) -> Result<ClosedLoop, DesignError> {
-    let c = coefficients(&req.drive, structure, tuning, filters, &search_form(req))?;
-    let cascade = c.cascade::<f64>()?;
-    ClosedLoop::new(&req.drive, req.mode, &cascade)
+/// Builds the exact loops of candidates (the search's controller form) on what the candidates of
+/// one search share: the drive's ZOH plant, and the estimator's or DOB's coefficients at the last
+/// filter constants (a matrix exponential for the observer). The loops are those of
+/// [`coefficients`] and [`ClosedLoop::new`], errors in the same order.
+#[derive(Default)]
+struct Loops {
+    plant: Option<ZohPlant>,
+    filtering: Option<(Structure, Filters, FilterCoefficients)>,
+}
+
+/// The same filter constants, bit for bit.
+fn same_filters(a: &Filters, b: &Filters) -> bool {
+    let bits = |f: &Filters| [f.tf, f.tf1, f.tf2, f.teo].map(|v| v.map(f64::to_bits));
+    bits(a) == bits(b)
+}
+
+impl Loops {
+    fn build(
+        &mut self,
+        req: &DesignRequest,
+        structure: Structure,
+        tuning: &Tuning,
+        filters: &Filters,
+    ) -> Result<ClosedLoop, DesignError> {
+        let filtering = match &self.filtering {
+            Some((s, f, c)) if *s == structure && same_filters(f, filters) => *c,
+            _ => {
+                let c = filter_coefficients(&req.drive, structure, filters)?;
+                self.filtering = Some((structure, *filters, c));
+                c
+            }
+        };
+        let c = coefficients_with(&req.drive, tuning, &search_form(req), filtering);
+        let cascade = c.cascade::<f64>()?;
+        req.drive.validate()?;
+        let plant = *self.plant.get_or_insert_with(|| req.drive.zoh());
+        ClosedLoop::around(&req.drive, req.mode, &cascade, plant)
+    }
 }
 
 /// The torque-noise budget that limits the defaults of `req` (per-unit rms torque): the request's
@@ -233,7 +267,8 @@ pub fn torque_noise_budget(
         ts,
         FreeParameter::None,
     )?;
-    candidate_loop(req, standard, &tuning, &filters)?
+    Loops::default()
+        .build(req, standard, &tuning, &filters)?
         .torque_noise_rms(sigma)
         .map(Some)
 }
@@ -255,12 +290,16 @@ fn search_limit(
 
 /// H2 noise gain (position noise to `m1R`) of a candidate's exact loop.
 fn noise_gain(
-    req: &DesignRequest,
+    judge: &mut Judge<'_>,
     structure: Structure,
     tuning: &Tuning,
     filters: &Filters,
 ) -> Result<f64, DesignError> {
-    candidate_loop(req, structure, tuning, filters)?.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)
+    let req = judge.req;
+    judge
+        .loops
+        .build(req, structure, tuning, filters)?
+        .h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)
 }
 
 /// The observer's rule: for `n = 1, 2, ...`, `Km` as given (or the largest admissible at
@@ -293,8 +332,8 @@ fn observer_default(
         let Some((tuning, free)) = candidate else {
             continue;
         };
-        let own = noise_gain(req, req.structure, &tuning, &f)?;
-        let reference = noise_gain(req, ideal, &tuning, &Filters::default())?;
+        let own = noise_gain(judge, req.structure, &tuning, &f)?;
+        let reference = noise_gain(judge, ideal, &tuning, &Filters::default())?;
         if own <= OBSERVER_NOISE_RATIO * reference {
             return Ok((f, free));
         }
@@ -452,8 +491,8 @@ impl<'a> Search<'a> {
             let Some((tuning, free)) = largest_km(&mut judge, &f).ok()? else {
                 continue;
             };
-            let own = noise_gain(req, req.structure, &tuning, &f).ok()?;
-            let reference = noise_gain(req, ideal, &tuning, &Filters::default()).ok()?;
+            let own = noise_gain(&mut judge, req.structure, &tuning, &f).ok()?;
+            let reference = noise_gain(&mut judge, ideal, &tuning, &Filters::default()).ok()?;
             if own <= OBSERVER_NOISE_RATIO * reference {
                 return Some((f, free));
             }

@@ -288,6 +288,21 @@ pub fn coefficients(
     filters: &Filters,
     form: &ControllerForm,
 ) -> Result<Coefficients, DesignError> {
+    let filtering = filter_coefficients(drive, structure, filters)?;
+    Ok(coefficients_with(drive, tuning, form, filtering))
+}
+
+/// The estimator's and the DOB's coefficients, which depend on the drive, the structure and
+/// the filter constants only (not on the tuning).
+pub(crate) type FilterCoefficients = (Option<EstimatorCoefficients>, Option<(f64, f64)>);
+
+/// The part of [`coefficients`] that depends on the filter constants alone (a search over `Km`
+/// at one filter constant computes it once).
+pub(crate) fn filter_coefficients(
+    drive: &Drive,
+    structure: Structure,
+    filters: &Filters,
+) -> Result<FilterCoefficients, DesignError> {
     let t = drive.sample_time;
     let estimator = match structure {
         Structure::AccelerationFeedback(kind) => Some(match kind {
@@ -325,12 +340,23 @@ pub fn coefficients(
         )?),
         _ => None,
     };
+    Ok((estimator, dob))
+}
+
+/// [`coefficients`] with the filter part already computed ([`filter_coefficients`]).
+pub(crate) fn coefficients_with(
+    drive: &Drive,
+    tuning: &Tuning,
+    form: &ControllerForm,
+    (estimator, dob): FilterCoefficients,
+) -> Coefficients {
+    let t = drive.sample_time;
     let g = form.output_gain;
     let t_over_ti = match form.form {
         SpeedControllerForm::P => 0.0,
         _ => t / tuning.ti,
     };
-    Ok(Coefficients {
+    Coefficients {
         ka: tuning.ka,
         tb_over_t: drive.tb / t,
         form: form.form,
@@ -342,7 +368,7 @@ pub fn coefficients(
         speed_filter: form.speed_filter,
         estimator,
         dob,
-    })
+    }
 }
 
 /// Tunes one structure for the given damping ratios, filter constants and free parameter of B
