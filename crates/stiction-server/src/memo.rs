@@ -53,6 +53,11 @@ impl<V> Memo<V> {
         found
     }
 
+    /// Whether `key` is remembered (neither a use nor a hit or miss).
+    pub fn contains(&self, key: &str) -> bool {
+        self.inner.lock().is_ok_and(|s| s.map.contains_key(key))
+    }
+
     /// Remembers `value` under `key` at `cost` bytes (the key's length added), forgetting the
     /// least recently used entries to stay within the bound. A value larger than the bound is
     /// not kept.

@@ -3,7 +3,10 @@
 //! remembered ([`crate::memo`]). Errors as the command line's `prepare` and `run_prepared` word
 //! and order them: the first bad input in structure order wins over any failed run.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -47,6 +50,9 @@ type Written = Result<Arc<Outcome>, serde_json::Error>;
 pub struct Memory {
     designs: Memo<Designed>,
     runs: Memo<Outcome>,
+    /// What the last design and the last run of a structure took to compute (s), by scenario and
+    /// structure name: the order in which the structures of the next request are given out.
+    costs: Mutex<HashMap<String, [f64; 2]>>,
 }
 
 impl Memory {
@@ -55,7 +61,37 @@ impl Memory {
         Memory {
             designs: Memo::new(bytes / 4),
             runs: Memo::new(bytes - bytes / 4),
+            costs: Mutex::new(HashMap::new()),
         }
+    }
+
+    /// Notes that part `part` (0 design, 1 run) of structure `i` took `seconds`.
+    fn took(&self, sc: &Scenario, i: usize, part: usize, seconds: f64) {
+        if let Ok(mut c) = self.costs.lock() {
+            // A drag goes on with the same scenario and structures: a handful of entries.
+            if c.len() >= 1024 {
+                c.clear();
+            }
+            c.entry(cost_key(sc, i)).or_insert([f64::INFINITY; 2])[part] = seconds;
+        }
+    }
+
+    /// The expected time of structure `i`'s work: its design and its run unless remembered (the
+    /// last time each took; unknown: infinite, first).
+    fn expected(&self, sc: &Scenario, i: usize, run_remembered: bool) -> f64 {
+        let [design, run] = self
+            .costs
+            .lock()
+            .ok()
+            .and_then(|c| c.get(&cost_key(sc, i)).copied())
+            .unwrap_or([f64::INFINITY; 2]);
+        let design = if self.designs.contains(&design_key(sc, i, true)) {
+            0.0
+        } else {
+            design
+        };
+        let run = if run_remembered { 0.0 } else { run };
+        design + run
     }
 
     /// `(entries, bytes, hits, misses)` of the designs and of the runs.
@@ -77,14 +113,13 @@ impl Memory {
 
     fn designed(&self, sc: &Scenario, i: usize, for_run: bool) -> Arc<Designed> {
         let s = &sc.structures[i];
-        let key = format!(
-            "{for_run}\u{1}{:?}\u{1}{}\u{1}{:?}",
-            s.request, s.name, sc.units
-        );
+        let key = design_key(sc, i, for_run);
         if let Some(d) = self.designs.get(&key) {
             return d;
         }
+        let t0 = Instant::now();
         let d = if for_run { sc.prepare(i) } else { sc.design(i) };
+        self.took(sc, i, 0, t0.elapsed().as_secs_f64());
         let d: Designed = d.map(|d| {
             let row = export::design_json(&s.name, &d, &sc.units);
             (d, row)
@@ -106,6 +141,7 @@ impl Memory {
         if let Some(o) = self.runs.get(&key) {
             return Ok(Ok(o));
         }
+        let t0 = Instant::now();
         let run = sc.run_design(i, design.clone())?;
         let metrics = sc.checked_metrics(i, &run.trace)?;
         let r = StructureResult { run, metrics };
@@ -134,8 +170,24 @@ impl Memory {
         });
         // Only a finished run is remembered: a failure (the deadline among them) is not.
         self.runs.put(key, o.clone(), o.bytes());
+        self.took(sc, i, 1, t0.elapsed().as_secs_f64());
         Ok(Ok(o))
     }
+}
+
+/// Everything a design of structure `i` depends on, and what it is for (a run, or the design
+/// table).
+fn design_key(sc: &Scenario, i: usize, for_run: bool) -> String {
+    let s = &sc.structures[i];
+    format!(
+        "{for_run}\u{1}{:?}\u{1}{}\u{1}{:?}",
+        s.request, s.name, sc.units
+    )
+}
+
+/// The name under which the costs of structure `i`'s work are noted.
+fn cost_key(sc: &Scenario, i: usize) -> String {
+    format!("{}\u{1}{}", sc.name, sc.structures[i].name)
 }
 
 /// Everything a run of structure `i` depends on, and the curve length: the drive, friction,
@@ -169,25 +221,52 @@ pub fn failure_of(sc: &Scenario, e: &ScenarioError) -> Failure {
     }
 }
 
+/// `task(i)` for every `i` in `order`, on every thread of the pool, each thread taking the next
+/// one of `order` when it is free (the longest first keeps the threads busy to the end); the
+/// results in index order.
+fn in_order<R: Send>(order: &[usize], task: &(dyn Fn(usize) -> R + Sync)) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let threads = rayon::current_num_threads().clamp(1, order.len().max(1));
+    let mut done: Vec<(usize, R)> = (0..threads)
+        .into_par_iter()
+        .flat_map_iter(|_| {
+            let mut mine = Vec::new();
+            while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                mine.push((i, task(i)));
+            }
+            mine
+        })
+        .collect();
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
 /// Every structure of `sc` designed, then run by `run` (in parallel, a structure's run right
-/// after its design); the first design error in structure order, else the first run error.
+/// after its design, the structures that took longest last time first); the first design error
+/// in structure order, else the first run error. `remembered(i)`: whether `run` has structure
+/// `i`'s run remembered.
 pub fn per_structure<T: Send>(
     sc: &Scenario,
     memory: &Memory,
+    remembered: &(dyn Fn(usize) -> bool + Sync),
     run: &(dyn Fn(usize, &Design) -> Result<T, ScenarioError> + Sync),
 ) -> Result<Vec<(Arc<Designed>, T)>, Failure> {
     type Done<T> = (Arc<Designed>, Option<Result<T, ScenarioError>>);
-    let done: Vec<Done<T>> = (0..sc.structures.len())
-        .into_par_iter()
-        .map(|i| {
-            let d = memory.design(sc, i);
-            let r = match d.as_ref() {
-                Ok((design, _)) => Some(run(i, design)),
-                Err(_) => None,
-            };
-            (d, r)
-        })
+    let n = sc.structures.len();
+    let expected: Vec<f64> = (0..n)
+        .map(|i| memory.expected(sc, i, remembered(i)))
         .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    // Longest first; a stable sort keeps the structure order among equals.
+    order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+    let done: Vec<Done<T>> = in_order(&order, &|i| {
+        let d = memory.design(sc, i);
+        let r = match d.as_ref() {
+            Ok((design, _)) => Some(run(i, design)),
+            Err(_) => None,
+        };
+        (d, r)
+    });
     if let Some(e) = done.iter().find_map(|(d, _)| d.as_ref().as_ref().err()) {
         return Err(failure_of(sc, e));
     }
@@ -253,7 +332,8 @@ impl Memory {
         map: &dyn Fn(Failure, &Scenario) -> ApiError,
     ) -> Result<Vec<u8>, ApiError> {
         sc.engine.budget.deadline = Some(deadline.at);
-        let done = per_structure(&sc, self, &|i, d| self.run(&sc, i, d, points))
+        let remembered = |i| self.runs.contains(&run_key(&sc, i, points));
+        let done = per_structure(&sc, self, &remembered, &|i, d| self.run(&sc, i, d, points))
             .map_err(|f| map(f, &sc))?;
         let internal = |e: &serde_json::Error| ApiError::Internal {
             message: format!("cannot write the answer: {e}"),
@@ -316,11 +396,26 @@ impl Memory {
             }
             Ok(out)
         };
-        let done = per_structure(&sc, self, &rows).map_err(|f| map(f, &sc))?;
+        let done = per_structure(&sc, self, &|_| false, &rows).map_err(|f| map(f, &sc))?;
         let mut out = format!("structure,{}\n", export::csv_header(&sc)).into_bytes();
         for (_, b) in done {
             out.extend_from_slice(&b);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_given_out_in_any_order_comes_back_in_index_order() {
+        for order in [vec![], vec![0], vec![3, 1, 0, 2], vec![6, 5, 4, 3, 2, 1, 0]] {
+            let done = in_order(&order, &|i| i * 10);
+            let mut expected: Vec<usize> = order.iter().map(|i| i * 10).collect();
+            expected.sort_unstable();
+            assert_eq!(done, expected);
+        }
     }
 }
