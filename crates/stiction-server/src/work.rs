@@ -78,14 +78,14 @@ impl Memory {
 
     /// The expected time of structure `i`'s work: its design and its run unless remembered (the
     /// last time each took; unknown: infinite, first).
-    fn expected(&self, sc: &Scenario, i: usize, run_remembered: bool) -> f64 {
+    fn expected(&self, sc: &Scenario, i: usize, design_key: &str, run_remembered: bool) -> f64 {
         let [design, run] = self
             .costs
             .lock()
             .ok()
             .and_then(|c| c.get(&cost_key(sc, i)).copied())
             .unwrap_or([f64::INFINITY; 2]);
-        let design = if self.designs.contains(&design_key(sc, i, true)) {
+        let design = if self.designs.contains(design_key) {
             0.0
         } else {
             design
@@ -100,45 +100,45 @@ impl Memory {
     }
 
     /// Structure `i` of `sc` designed and checked for a run ([`Scenario::prepare`]) with its
-    /// design row.
-    fn design(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
-        self.designed(sc, i, true)
+    /// design row; `key` is its [`design_key`] for a run.
+    fn design(&self, sc: &Scenario, i: usize, key: &str) -> Arc<Designed> {
+        self.designed(sc, i, true, key)
     }
 
     /// Structure `i` of `sc` designed and analysed as `stiction design` does
     /// ([`Scenario::design`]: explicit gains with an unstable loop are shown, not refused).
     pub fn analysed(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
-        self.designed(sc, i, false)
+        self.designed(sc, i, false, &design_key(sc, i, false))
     }
 
-    fn designed(&self, sc: &Scenario, i: usize, for_run: bool) -> Arc<Designed> {
+    fn designed(&self, sc: &Scenario, i: usize, for_run: bool, key: &str) -> Arc<Designed> {
         let s = &sc.structures[i];
-        let key = design_key(sc, i, for_run);
-        if let Some(d) = self.designs.get(&key) {
+        if let Some(d) = self.designs.get(key) {
             return d;
         }
         let t0 = Instant::now();
         let d = if for_run { sc.prepare(i) } else { sc.design(i) };
-        self.took(sc, i, 0, t0.elapsed().as_secs_f64());
         let d: Designed = d.map(|d| {
             let row = export::design_json(&s.name, &d, &sc.units);
             (d, row)
         });
+        self.took(sc, i, 0, t0.elapsed().as_secs_f64());
         let d = Arc::new(d);
-        self.designs.put(key, d.clone(), 16 * 1024);
+        self.designs.put(key.to_string(), d.clone(), 16 * 1024);
         d
     }
 
-    /// Structure `i`'s run with `design`, reduced to `points` per curve.
+    /// Structure `i`'s run with `design`, reduced to `points` per curve; `key` is its
+    /// [`run_key`].
     fn run(
         &self,
         sc: &Scenario,
         i: usize,
         design: &Design,
         points: usize,
+        key: &str,
     ) -> Result<Written, ScenarioError> {
-        let key = run_key(sc, i, points);
-        if let Some(o) = self.runs.get(&key) {
+        if let Some(o) = self.runs.get(key) {
             return Ok(Ok(o));
         }
         let t0 = Instant::now();
@@ -169,7 +169,7 @@ impl Memory {
             zoom,
         });
         // Only a finished run is remembered: a failure (the deadline among them) is not.
-        self.runs.put(key, o.clone(), o.bytes());
+        self.runs.put(key.to_string(), o.clone(), o.bytes());
         self.took(sc, i, 1, t0.elapsed().as_secs_f64());
         Ok(Ok(o))
     }
@@ -253,14 +253,15 @@ pub fn per_structure<T: Send>(
 ) -> Result<Vec<(Arc<Designed>, T)>, Failure> {
     type Done<T> = (Arc<Designed>, Option<Result<T, ScenarioError>>);
     let n = sc.structures.len();
+    let keys: Vec<String> = (0..n).map(|i| design_key(sc, i, true)).collect();
     let expected: Vec<f64> = (0..n)
-        .map(|i| memory.expected(sc, i, remembered(i)))
+        .map(|i| memory.expected(sc, i, &keys[i], remembered(i)))
         .collect();
     let mut order: Vec<usize> = (0..n).collect();
     // Longest first; a stable sort keeps the structure order among equals.
     order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
     let done: Vec<Done<T>> = in_order(&order, &|i| {
-        let d = memory.design(sc, i);
+        let d = memory.design(sc, i, &keys[i]);
         let r = match d.as_ref() {
             Ok((design, _)) => Some(run(i, design)),
             Err(_) => None,
@@ -332,9 +333,12 @@ impl Memory {
         map: &dyn Fn(Failure, &Scenario) -> ApiError,
     ) -> Result<Vec<u8>, ApiError> {
         sc.engine.budget.deadline = Some(deadline.at);
-        let remembered = |i| self.runs.contains(&run_key(&sc, i, points));
-        let done = per_structure(&sc, self, &remembered, &|i, d| self.run(&sc, i, d, points))
-            .map_err(|f| map(f, &sc))?;
+        let keys: Vec<String> = (0..sc.structures.len())
+            .map(|i| run_key(&sc, i, points))
+            .collect();
+        let remembered = |i: usize| self.runs.contains(&keys[i]);
+        let run = |i: usize, d: &Design| self.run(&sc, i, d, points, &keys[i]);
+        let done = per_structure(&sc, self, &remembered, &run).map_err(|f| map(f, &sc))?;
         let internal = |e: &serde_json::Error| ApiError::Internal {
             message: format!("cannot write the answer: {e}"),
         };
