@@ -242,19 +242,33 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
         .map(|i| omega_min * (nyq * 0.999 / omega_min).powf(i as f64 / (m - 1) as f64))
         .collect();
     let mut compliance = Vec::with_capacity(m);
-    for &w in &omega {
-        compliance.push(lp.frequency_response(INPUT_LOAD, out_idx, w)?.norm());
-    }
-    let stiffness = Stiffness::of(omega.clone(), compliance);
     let position_stiffness = match mode {
-        LoopMode::Position => stiffness.clone(),
-        LoopMode::Speed => {
-            let mut compliance = Vec::with_capacity(m);
+        LoopMode::Position => {
             for &w in &omega {
-                compliance.push(lp.position_response(INPUT_LOAD, w)?.norm());
+                compliance.push(lp.frequency_response(INPUT_LOAD, out_idx, w)?.norm());
             }
-            Stiffness::of(omega, compliance)
+            None
         }
+        LoopMode::Speed => {
+            // One resolvent per frequency for both; the position's errors come after every
+            // frequency of the speed's, as when the two were computed one after the other.
+            let mut position = Vec::with_capacity(m);
+            for &w in &omega {
+                let (g, p) = lp.output_and_position_response(INPUT_LOAD, out_idx, w)?;
+                compliance.push(g.norm());
+                position.push(p);
+            }
+            let position = position
+                .into_iter()
+                .map(|p| p.map(|p| p.norm()))
+                .collect::<Result<Vec<f64>, DesignError>>()?;
+            Some(position)
+        }
+    };
+    let stiffness = Stiffness::of(omega.clone(), compliance);
+    let position_stiffness = match position_stiffness {
+        None => stiffness.clone(),
+        Some(compliance) => Stiffness::of(omega, compliance),
     };
     let noise_gain = lp.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)?;
     let te = design.tuning.te;

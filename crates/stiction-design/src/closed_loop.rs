@@ -344,11 +344,55 @@ impl ClosedLoop {
         omega: f64,
     ) -> Result<Complex<f64>, DesignError> {
         let (x, _) = self.resolvent(input, omega)?;
+        Ok(self.output_of(&x, input, output))
+    }
+
+    /// The response of `output` for the resolvent `x` of `input`.
+    fn output_of(&self, x: &DVector<Complex<f64>>, input: usize, output: usize) -> Complex<f64> {
         let mut g = Complex::new(self.d[(output, input)], 0.0);
         for i in 0..self.order() {
             g += x[i] * self.c[(output, i)];
         }
-        Ok(g)
+        g
+    }
+
+    /// [`ClosedLoop::frequency_response`] of `output` and [`ClosedLoop::position_response`] from
+    /// `input` at `omega`, from one resolvent: the same values as the two calls. The position's
+    /// own error (a speed loop at zero frequency) is the second value's.
+    pub(crate) fn output_and_position_response(
+        &self,
+        input: usize,
+        output: usize,
+        omega: f64,
+    ) -> Result<(Complex<f64>, Result<Complex<f64>, DesignError>), DesignError> {
+        let (x, z) = self.resolvent(input, omega)?;
+        let position = match &self.position_increment {
+            None => Ok(self.output_of(&x, input, OUTPUT_POSITION)),
+            Some((inc_c, inc_d)) => Self::position_of(&x, z, inc_c, inc_d, input),
+        };
+        Ok((self.output_of(&x, input, output), position))
+    }
+
+    /// The position's response of a speed loop from the resolvent `x` at `z` (see
+    /// [`ClosedLoop::position_response`]).
+    fn position_of(
+        x: &DVector<Complex<f64>>,
+        z: Complex<f64>,
+        inc_c: &DVector<f64>,
+        inc_d: &DVector<f64>,
+        input: usize,
+    ) -> Result<Complex<f64>, DesignError> {
+        let mut g = Complex::new(inc_d[input], 0.0);
+        for i in 0..x.len() {
+            g += x[i] * inc_c[i];
+        }
+        let den = z - Complex::new(1.0, 0.0);
+        if den.norm() == 0.0 {
+            return Err(DesignError::Numerical(
+                "the position of a speed loop at zero frequency",
+            ));
+        }
+        Ok(g / den)
     }
 
     /// Frequency response from `input` to the position `a(kT)` at `z = exp(j w T)`, in both
@@ -360,17 +404,7 @@ impl ClosedLoop {
             return self.frequency_response(input, OUTPUT_POSITION, omega);
         };
         let (x, z) = self.resolvent(input, omega)?;
-        let mut g = Complex::new(inc_d[input], 0.0);
-        for i in 0..self.order() {
-            g += x[i] * inc_c[i];
-        }
-        let den = z - Complex::new(1.0, 0.0);
-        if den.norm() == 0.0 {
-            return Err(DesignError::Numerical(
-                "the position of a speed loop at zero frequency",
-            ));
-        }
-        Ok(g / den)
+        Self::position_of(&x, z, inc_c, inc_d, input)
     }
 
     /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:
