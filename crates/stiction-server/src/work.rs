@@ -10,7 +10,6 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::value::RawValue;
 use serde_json::{Value, json};
 use stiction_design::Design;
 use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, export};
@@ -29,9 +28,9 @@ pub struct Outcome {
     /// `{name, structure, metrics}`.
     pub metrics: Value,
     /// The whole run, reduced ([`traces::Curves`] as JSON).
-    pub curves: Box<RawValue>,
+    pub curves: String,
     /// The zoom window, at full resolution where it fits ([`traces::Curves`] as JSON).
-    pub zoom_curves: Box<RawValue>,
+    pub zoom_curves: String,
     /// The zoom window.
     pub zoom: Zoom,
 }
@@ -39,7 +38,7 @@ pub struct Outcome {
 impl Outcome {
     fn bytes(&self) -> usize {
         // The two curve sets as JSON text, and the metrics.
-        self.curves.get().len() + self.zoom_curves.get().len() + 4096
+        self.curves.len() + self.zoom_curves.len() + 4096
     }
 }
 
@@ -149,14 +148,7 @@ impl Memory {
         let zoom = traces::zoom(sc, tr);
         let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
         let json = |lo, hi| {
-            serde_json::value::to_raw_value(&traces::curves(
-                &r.run.structure,
-                sc,
-                tr,
-                lo,
-                hi,
-                points,
-            ))
+            serde_json::to_string(&traces::curves(&r.run.structure, sc, tr, lo, hi, points))
         };
         let (curves, zoom_curves) = match (json(0, tr.len()), json(lo, hi)) {
             (Ok(c), Ok(z)) => (c, z),
@@ -282,6 +274,9 @@ pub fn per_structure<T: Send>(
     Ok(out)
 }
 
+/// The answer of `/api/simulate` up to its curves, which follow as `traces` (the reduced curves of
+/// each structure) and `zoom` (the [`Zoom`] window with its own `traces`): see
+/// [`Memory::simulate`].
 #[derive(Serialize)]
 struct Simulated<'a> {
     scenario: &'a str,
@@ -294,15 +289,27 @@ struct Simulated<'a> {
     units: Value,
     design: Vec<&'a Value>,
     metrics: Vec<&'a Value>,
-    traces: Vec<&'a RawValue>,
-    zoom: ZoomCurves<'a>,
 }
 
-#[derive(Serialize)]
-struct ZoomCurves<'a> {
-    #[serde(flatten)]
-    window: &'a Zoom,
-    traces: Vec<&'a RawValue>,
+/// `object` (a struct with fields) written as JSON without its closing `}`: more fields follow.
+fn open_object(out: &mut Vec<u8>, object: &impl Serialize) -> serde_json::Result<()> {
+    serde_json::to_writer(&mut *out, object)?;
+    out.pop();
+    Ok(())
+}
+
+/// `,"key":[a,b,...]` of JSON texts.
+fn json_list<'a>(out: &mut Vec<u8>, key: &str, items: impl Iterator<Item = &'a str>) {
+    out.extend_from_slice(b",\"");
+    out.extend_from_slice(key.as_bytes());
+    out.extend_from_slice(b"\":[");
+    for (i, item) in items.enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(item.as_bytes());
+    }
+    out.push(b']');
 }
 
 /// Unit names of a scenario's results (`p.u.` in per-unit).
@@ -355,7 +362,7 @@ impl Memory {
             t1: sc.duration,
             title: String::new(),
         });
-        let body = Simulated {
+        let head = Simulated {
             scenario: &sc.name,
             mode: export::mode_name(&sc),
             duration: sc.duration,
@@ -366,13 +373,25 @@ impl Memory {
             units: units_json(&sc),
             design: rows,
             metrics: outcomes.iter().map(|o| &o.metrics).collect(),
-            traces: outcomes.iter().map(|o| &*o.curves).collect(),
-            zoom: ZoomCurves {
-                window: &zoom,
-                traces: outcomes.iter().map(|o| &*o.zoom_curves).collect(),
-            },
         };
-        serde_json::to_vec(&body).map_err(|e| internal(&e))
+        // The curves were written as JSON in the workers: copied, not written again.
+        let curves: usize = outcomes
+            .iter()
+            .map(|o| o.curves.len() + o.zoom_curves.len() + 2)
+            .sum();
+        let mut out = Vec::with_capacity(curves + 16 * 1024);
+        open_object(&mut out, &head).map_err(|e| internal(&e))?;
+        json_list(
+            &mut out,
+            "traces",
+            outcomes.iter().map(|o| o.curves.as_str()),
+        );
+        out.extend_from_slice(b",\"zoom\":");
+        open_object(&mut out, &zoom).map_err(|e| internal(&e))?;
+        let zoomed = outcomes.iter().map(|o| o.zoom_curves.as_str());
+        json_list(&mut out, "traces", zoomed);
+        out.extend_from_slice(b"}}");
+        Ok(out)
     }
 
     /// Every structure's CSV (the command line's columns and units) in one file, a first
