@@ -99,9 +99,9 @@ impl Prober<'_> {
         }
     }
 
-    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`.
-    /// Returns `(x_next, y)`.
-    fn step(&self, x: &[f64], u: [f64; 3]) -> (Vec<f64>, Vec<f64>) {
+    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`:
+    /// `x_next` into `xn` (`np + nc` entries), the outputs and the position (increment) into `y`.
+    fn step(&self, x: &[f64], u: [f64; 3], xn: &mut [f64], y: &mut [f64; 5]) {
         let np = self.np();
         let (m1, w) = (x[0], x[1]);
         let a = if np == 3 { x[2] } else { 0.0 };
@@ -126,11 +126,10 @@ impl Prober<'_> {
         let p = &self.plant;
         let xp = nalgebra::Vector3::new(m1, w, a);
         let next = p.phi * xp + p.gamma_torque * m1r + p.gamma_load * u[INPUT_LOAD];
-        let mut xn = Vec::with_capacity(np + self.nc);
-        xn.push(next[0]);
-        xn.push(next[1]);
+        xn[0] = next[0];
+        xn[1] = next[1];
         if np == 3 {
-            xn.push(next[2]);
+            xn[2] = next[2];
         }
         for (i, v) in xc[..self.nc].iter().enumerate() {
             let shift = if np == 2 && self.position_like[i] {
@@ -138,16 +137,17 @@ impl Prober<'_> {
             } else {
                 0.0
             };
-            xn.push(v - shift);
+            xn[np + i] = v - shift;
         }
-        let mut y = vec![m1r, m1, w, out.speed_meas];
-        if np == 3 {
-            y.push(a);
-        } else {
-            // Not an output of the loop: the position increment, split off by `ClosedLoop::new`.
-            y.push(next[2]);
-        }
-        (xn, y)
+        // In speed mode the last is not an output of the loop: the position increment, split
+        // off by `ClosedLoop::new`.
+        *y = [
+            m1r,
+            m1,
+            w,
+            out.speed_meas,
+            if np == 3 { a } else { next[2] },
+        ];
     }
 }
 
@@ -192,38 +192,48 @@ impl ClosedLoop {
         };
         let np = pr.np();
         let n = np + nc;
-        // Outputs, plus the position increment in speed mode (split off below).
-        let ny = 5;
-        let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
-        if x0.iter().chain(&y0).any(|v| !v.is_finite()) {
+        // Outputs (the position in position mode; in speed mode its increment, kept apart).
+        let ny = if np == 3 { 5 } else { 4 };
+        const MAX_ORDER: usize = 3 + CascadeState::<f64>::MAX_STATES;
+        let zero = [0.0; MAX_ORDER];
+        let (mut x0, mut y0) = ([0.0; MAX_ORDER], [0.0; 5]);
+        pr.step(&zero[..n], [0.0; 3], &mut x0[..n], &mut y0);
+        let (x0, y0) = (&x0[..n], &y0[..]);
+        if x0.iter().chain(y0).any(|v| !v.is_finite()) {
             // 0 * inf in the plant or the controller coefficients.
             return Err(DesignError::Overflow {
                 what: "the plant and controller step at rest",
                 largest: f64::INFINITY,
             });
         }
-        if x0.iter().chain(&y0).any(|v| *v != 0.0) {
+        if x0.iter().chain(y0).any(|v| *v != 0.0) {
             return Err(DesignError::Numerical(
                 "controller step is not linear (offset at zero)",
             ));
         }
         let mut a = DMatrix::zeros(n, n);
         let mut c = DMatrix::zeros(ny, n);
+        let mut inc_c = DVector::zeros(n);
+        let (mut xn, mut y) = ([0.0; MAX_ORDER], [0.0; 5]);
+        let mut e = [0.0; MAX_ORDER];
         for j in 0..n {
-            let mut e = vec![0.0; n];
             e[j] = 1.0;
-            let (xn, y) = pr.step(&e, [0.0; 3]);
-            a.set_column(j, &DVector::from_vec(xn));
-            c.set_column(j, &DVector::from_vec(y));
+            pr.step(&e[..n], [0.0; 3], &mut xn[..n], &mut y);
+            e[j] = 0.0;
+            a.column_mut(j).copy_from_slice(&xn[..n]);
+            c.column_mut(j).copy_from_slice(&y[..ny]);
+            inc_c[j] = y[4];
         }
         let mut b = DMatrix::zeros(n, 3);
         let mut d = DMatrix::zeros(ny, 3);
+        let mut inc_d = DVector::zeros(3);
         for j in 0..3 {
             let mut u = [0.0; 3];
             u[j] = 1.0;
-            let (xn, y) = pr.step(&vec![0.0; n], u);
-            b.set_column(j, &DVector::from_vec(xn));
-            d.set_column(j, &DVector::from_vec(y));
+            pr.step(&zero[..n], u, &mut xn[..n], &mut y);
+            b.column_mut(j).copy_from_slice(&xn[..n]);
+            d.column_mut(j).copy_from_slice(&y[..ny]);
+            inc_d[j] = y[4];
         }
         if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
             return Err(DesignError::Overflow {
@@ -231,12 +241,7 @@ impl ClosedLoop {
                 largest: a.iter().chain(b.iter()).fold(0.0, |m, v| m.max(v.abs())),
             });
         }
-        let mut position_increment = None;
-        if np == 2 {
-            position_increment = Some((c.row(4).transpose(), d.row(4).transpose()));
-            c = c.remove_row(4);
-            d = d.remove_row(4);
-        }
+        let position_increment = (np == 2).then_some((inc_c, inc_d));
         let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
         if np == 3 {
             states.push(StateKind::Position);
