@@ -29,6 +29,9 @@ pub const OUTPUT_MEASURED_SPEED: usize = 3;
 /// Output index of the position `a(kT)` (position mode only).
 pub const OUTPUT_POSITION: usize = 4;
 
+/// A frequency response, or why it does not exist.
+pub(crate) type Response = Result<Complex<f64>, DesignError>;
+
 /// Poles below this magnitude decay by 5x or more per sample and do not count for the damping
 /// criterion (their damping ratio is meaningless for the loop's behaviour).
 pub const SIGNIFICANT_POLE: f64 = 0.2;
@@ -369,7 +372,7 @@ impl ClosedLoop {
         input: usize,
         output: usize,
         omega: f64,
-    ) -> Result<(Complex<f64>, Result<Complex<f64>, DesignError>), DesignError> {
+    ) -> Result<(Complex<f64>, Response), DesignError> {
         let (x, z) = self.resolvent(input, omega)?;
         let position = match &self.position_increment {
             None => Ok(self.output_of(&x, input, OUTPUT_POSITION)),

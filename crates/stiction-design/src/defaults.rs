@@ -712,11 +712,11 @@ mod tests {
             };
             let mode = rng.pick(&[LoopMode::Speed, LoopMode::Position]);
             let mut req = DesignRequest::new(drive, mode, structures[case % structures.len()]);
-            if rng.next() % 3 == 0 {
+            if rng.next().is_multiple_of(3) {
                 req.encoder_quantum = Some(rng.log(1e-6, 1e-3));
             }
             req.min_damping = rng.pick(&[None, None, Some(0.45), Some(0.6), Some(0.7)]);
-            if rng.next() % 5 == 0 {
+            if rng.next().is_multiple_of(5) {
                 match req.structure {
                     Structure::AccelerationFeedback(EstimatorKind::FilteredDifference) => {
                         req.tf1 = Some(4.0 * t)
