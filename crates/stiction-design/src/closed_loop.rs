@@ -29,6 +29,9 @@ pub const OUTPUT_MEASURED_SPEED: usize = 3;
 /// Output index of the position `a(kT)` (position mode only).
 pub const OUTPUT_POSITION: usize = 4;
 
+/// A frequency response, or why it does not exist.
+pub(crate) type Response = Result<Complex<f64>, DesignError>;
+
 /// Poles below this magnitude decay by 5x or more per sample and do not count for the damping
 /// criterion (their damping ratio is meaningless for the loop's behaviour).
 pub const SIGNIFICANT_POLE: f64 = 0.2;
@@ -99,9 +102,9 @@ impl Prober<'_> {
         }
     }
 
-    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`.
-    /// Returns `(x_next, y)`.
-    fn step(&self, x: &[f64], u: [f64; 3]) -> (Vec<f64>, Vec<f64>) {
+    /// One exact step of plant + controller from the (reduced) state `x` and inputs `u`:
+    /// `x_next` into `xn` (`np + nc` entries), the outputs and the position (increment) into `y`.
+    fn step(&self, x: &[f64], u: [f64; 3], xn: &mut [f64], y: &mut [f64; 5]) {
         let np = self.np();
         let (m1, w) = (x[0], x[1]);
         let a = if np == 3 { x[2] } else { 0.0 };
@@ -126,11 +129,10 @@ impl Prober<'_> {
         let p = &self.plant;
         let xp = nalgebra::Vector3::new(m1, w, a);
         let next = p.phi * xp + p.gamma_torque * m1r + p.gamma_load * u[INPUT_LOAD];
-        let mut xn = Vec::with_capacity(np + self.nc);
-        xn.push(next[0]);
-        xn.push(next[1]);
+        xn[0] = next[0];
+        xn[1] = next[1];
         if np == 3 {
-            xn.push(next[2]);
+            xn[2] = next[2];
         }
         for (i, v) in xc[..self.nc].iter().enumerate() {
             let shift = if np == 2 && self.position_like[i] {
@@ -138,16 +140,17 @@ impl Prober<'_> {
             } else {
                 0.0
             };
-            xn.push(v - shift);
+            xn[np + i] = v - shift;
         }
-        let mut y = vec![m1r, m1, w, out.speed_meas];
-        if np == 3 {
-            y.push(a);
-        } else {
-            // Not an output of the loop: the position increment, split off by `ClosedLoop::new`.
-            y.push(next[2]);
-        }
-        (xn, y)
+        // In speed mode the last is not an output of the loop: the position increment, split
+        // off by `ClosedLoop::new`.
+        *y = [
+            m1r,
+            m1,
+            w,
+            out.speed_meas,
+            if np == 3 { a } else { next[2] },
+        ];
     }
 }
 
@@ -156,6 +159,17 @@ impl ClosedLoop {
     /// around the ZOH plant of `drive`.
     pub fn new(drive: &Drive, mode: LoopMode, cascade: &Cascade<f64>) -> Result<Self, DesignError> {
         drive.validate()?;
+        Self::around(drive, mode, cascade, drive.zoh())
+    }
+
+    /// [`ClosedLoop::new`] around `plant`, the ZOH plant of `drive` (`drive.zoh()`, validated):
+    /// a search that builds many loops on one drive discretizes it once.
+    pub(crate) fn around(
+        drive: &Drive,
+        mode: LoopMode,
+        cascade: &Cascade<f64>,
+        plant: crate::plant::ZohPlant,
+    ) -> Result<Self, DesignError> {
         let mut cascade = *cascade;
         cascade.speed_controller.output_limit = None;
         match (&cascade.mode, mode) {
@@ -174,45 +188,55 @@ impl ClosedLoop {
         CascadeState::default().position_like(&cascade, &mut position_like);
         let pr = Prober {
             mode,
-            plant: drive.zoh(),
+            plant,
             cascade: &cascade,
             nc,
             position_like,
         };
         let np = pr.np();
         let n = np + nc;
-        // Outputs, plus the position increment in speed mode (split off below).
-        let ny = 5;
-        let (x0, y0) = pr.step(&vec![0.0; n], [0.0; 3]);
-        if x0.iter().chain(&y0).any(|v| !v.is_finite()) {
+        // Outputs (the position in position mode; in speed mode its increment, kept apart).
+        let ny = if np == 3 { 5 } else { 4 };
+        const MAX_ORDER: usize = 3 + CascadeState::<f64>::MAX_STATES;
+        let zero = [0.0; MAX_ORDER];
+        let (mut x0, mut y0) = ([0.0; MAX_ORDER], [0.0; 5]);
+        pr.step(&zero[..n], [0.0; 3], &mut x0[..n], &mut y0);
+        let (x0, y0) = (&x0[..n], &y0[..]);
+        if x0.iter().chain(y0).any(|v| !v.is_finite()) {
             // 0 * inf in the plant or the controller coefficients.
             return Err(DesignError::Overflow {
                 what: "the plant and controller step at rest",
                 largest: f64::INFINITY,
             });
         }
-        if x0.iter().chain(&y0).any(|v| *v != 0.0) {
+        if x0.iter().chain(y0).any(|v| *v != 0.0) {
             return Err(DesignError::Numerical(
                 "controller step is not linear (offset at zero)",
             ));
         }
         let mut a = DMatrix::zeros(n, n);
         let mut c = DMatrix::zeros(ny, n);
+        let mut inc_c = DVector::zeros(n);
+        let (mut xn, mut y) = ([0.0; MAX_ORDER], [0.0; 5]);
+        let mut e = [0.0; MAX_ORDER];
         for j in 0..n {
-            let mut e = vec![0.0; n];
             e[j] = 1.0;
-            let (xn, y) = pr.step(&e, [0.0; 3]);
-            a.set_column(j, &DVector::from_vec(xn));
-            c.set_column(j, &DVector::from_vec(y));
+            pr.step(&e[..n], [0.0; 3], &mut xn[..n], &mut y);
+            e[j] = 0.0;
+            a.column_mut(j).copy_from_slice(&xn[..n]);
+            c.column_mut(j).copy_from_slice(&y[..ny]);
+            inc_c[j] = y[4];
         }
         let mut b = DMatrix::zeros(n, 3);
         let mut d = DMatrix::zeros(ny, 3);
+        let mut inc_d = DVector::zeros(3);
         for j in 0..3 {
             let mut u = [0.0; 3];
             u[j] = 1.0;
-            let (xn, y) = pr.step(&vec![0.0; n], u);
-            b.set_column(j, &DVector::from_vec(xn));
-            d.set_column(j, &DVector::from_vec(y));
+            pr.step(&zero[..n], u, &mut xn[..n], &mut y);
+            b.column_mut(j).copy_from_slice(&xn[..n]);
+            d.column_mut(j).copy_from_slice(&y[..ny]);
+            inc_d[j] = y[4];
         }
         if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
             return Err(DesignError::Overflow {
@@ -220,12 +244,7 @@ impl ClosedLoop {
                 largest: a.iter().chain(b.iter()).fold(0.0, |m, v| m.max(v.abs())),
             });
         }
-        let mut position_increment = None;
-        if np == 2 {
-            position_increment = Some((c.row(4).transpose(), d.row(4).transpose()));
-            c = c.remove_row(4);
-            d = d.remove_row(4);
-        }
+        let position_increment = (np == 2).then_some((inc_c, inc_d));
         let mut states = vec![StateKind::MotorTorque, StateKind::Speed];
         if np == 3 {
             states.push(StateKind::Position);
@@ -333,11 +352,55 @@ impl ClosedLoop {
         omega: f64,
     ) -> Result<Complex<f64>, DesignError> {
         let (x, _) = self.resolvent(input, omega)?;
+        Ok(self.output_of(&x, input, output))
+    }
+
+    /// The response of `output` for the resolvent `x` of `input`.
+    fn output_of(&self, x: &DVector<Complex<f64>>, input: usize, output: usize) -> Complex<f64> {
         let mut g = Complex::new(self.d[(output, input)], 0.0);
         for i in 0..self.order() {
             g += x[i] * self.c[(output, i)];
         }
-        Ok(g)
+        g
+    }
+
+    /// [`ClosedLoop::frequency_response`] of `output` and [`ClosedLoop::position_response`] from
+    /// `input` at `omega`, from one resolvent: the same values as the two calls. The position's
+    /// own error (a speed loop at zero frequency) is the second value's.
+    pub(crate) fn output_and_position_response(
+        &self,
+        input: usize,
+        output: usize,
+        omega: f64,
+    ) -> Result<(Complex<f64>, Response), DesignError> {
+        let (x, z) = self.resolvent(input, omega)?;
+        let position = match &self.position_increment {
+            None => Ok(self.output_of(&x, input, OUTPUT_POSITION)),
+            Some((inc_c, inc_d)) => Self::position_of(&x, z, inc_c, inc_d, input),
+        };
+        Ok((self.output_of(&x, input, output), position))
+    }
+
+    /// The position's response of a speed loop from the resolvent `x` at `z` (see
+    /// [`ClosedLoop::position_response`]).
+    fn position_of(
+        x: &DVector<Complex<f64>>,
+        z: Complex<f64>,
+        inc_c: &DVector<f64>,
+        inc_d: &DVector<f64>,
+        input: usize,
+    ) -> Result<Complex<f64>, DesignError> {
+        let mut g = Complex::new(inc_d[input], 0.0);
+        for i in 0..x.len() {
+            g += x[i] * inc_c[i];
+        }
+        let den = z - Complex::new(1.0, 0.0);
+        if den.norm() == 0.0 {
+            return Err(DesignError::Numerical(
+                "the position of a speed loop at zero frequency",
+            ));
+        }
+        Ok(g / den)
     }
 
     /// Frequency response from `input` to the position `a(kT)` at `z = exp(j w T)`, in both
@@ -349,17 +412,7 @@ impl ClosedLoop {
             return self.frequency_response(input, OUTPUT_POSITION, omega);
         };
         let (x, z) = self.resolvent(input, omega)?;
-        let mut g = Complex::new(inc_d[input], 0.0);
-        for i in 0..self.order() {
-            g += x[i] * inc_c[i];
-        }
-        let den = z - Complex::new(1.0, 0.0);
-        if den.norm() == 0.0 {
-            return Err(DesignError::Numerical(
-                "the position of a speed loop at zero frequency",
-            ));
-        }
-        Ok(g / den)
+        Self::position_of(&x, z, inc_c, inc_d, input)
     }
 
     /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:

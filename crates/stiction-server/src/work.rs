@@ -3,7 +3,10 @@
 //! remembered ([`crate::memo`]). Errors as the command line's `prepare` and `run_prepared` word
 //! and order them: the first bad input in structure order wins over any failed run.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -14,34 +17,41 @@ use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, expo
 use crate::api::Deadline;
 use crate::error::ApiError;
 use crate::memo::Memo;
-use crate::traces::{self, Curves, Zoom};
+use crate::traces::{self, Zoom};
 
 /// A design and its row of the design table.
 type Designed = Result<(Design, Value), ScenarioError>;
 
-/// What a finished run leaves: its metrics (as `metrics.json` has them) and its reduced curves.
+/// What a finished run leaves: its metrics (as `metrics.json` has them) and its reduced curves,
+/// written as JSON in the worker that ran it (the answer only copies them).
 pub struct Outcome {
     /// `{name, structure, metrics}`.
     pub metrics: Value,
-    /// The whole run, reduced.
-    pub curves: Curves,
-    /// The zoom window, at full resolution where it fits.
-    pub zoom_curves: Curves,
+    /// The whole run, reduced ([`traces::Curves`] as JSON).
+    pub curves: String,
+    /// The zoom window, at full resolution where it fits ([`traces::Curves`] as JSON).
+    pub zoom_curves: String,
     /// The zoom window.
     pub zoom: Zoom,
 }
 
 impl Outcome {
     fn bytes(&self) -> usize {
-        // Seven arrays of 4 bytes per kept sample in each of the two curve sets, and the metrics.
-        28 * (self.curves.k.len() + self.zoom_curves.k.len()) + 4096
+        // The two curve sets as JSON text, and the metrics.
+        self.curves.len() + self.zoom_curves.len() + 4096
     }
 }
+
+/// A run's outcome, or the error of writing its curves as JSON (an internal error of the answer).
+type Written = Result<Arc<Outcome>, serde_json::Error>;
 
 /// The remembered designs and runs of one server.
 pub struct Memory {
     designs: Memo<Designed>,
     runs: Memo<Outcome>,
+    /// What the last design and the last run of a structure took to compute (s), by scenario and
+    /// structure name: the order in which the structures of the next request are given out.
+    costs: Mutex<HashMap<String, [f64; 2]>>,
 }
 
 impl Memory {
@@ -50,7 +60,37 @@ impl Memory {
         Memory {
             designs: Memo::new(bytes / 4),
             runs: Memo::new(bytes - bytes / 4),
+            costs: Mutex::new(HashMap::new()),
         }
+    }
+
+    /// Notes that part `part` (0 design, 1 run) of structure `i` took `seconds`.
+    fn took(&self, sc: &Scenario, i: usize, part: usize, seconds: f64) {
+        if let Ok(mut c) = self.costs.lock() {
+            // A drag goes on with the same scenario and structures: a handful of entries.
+            if c.len() >= 1024 {
+                c.clear();
+            }
+            c.entry(cost_key(sc, i)).or_insert([f64::INFINITY; 2])[part] = seconds;
+        }
+    }
+
+    /// The expected time of structure `i`'s work: its design and its run unless remembered (the
+    /// last time each took; unknown: infinite, first).
+    fn expected(&self, sc: &Scenario, i: usize, design_key: &str, run_remembered: bool) -> f64 {
+        let [design, run] = self
+            .costs
+            .lock()
+            .ok()
+            .and_then(|c| c.get(&cost_key(sc, i)).copied())
+            .unwrap_or([f64::INFINITY; 2]);
+        let design = if self.designs.contains(design_key) {
+            0.0
+        } else {
+            design
+        };
+        let run = if run_remembered { 0.0 } else { run };
+        design + run
     }
 
     /// `(entries, bytes, hits, misses)` of the designs and of the runs.
@@ -59,64 +99,87 @@ impl Memory {
     }
 
     /// Structure `i` of `sc` designed and checked for a run ([`Scenario::prepare`]) with its
-    /// design row.
-    fn design(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
-        self.designed(sc, i, true)
+    /// design row; `key` is its [`design_key`] for a run.
+    fn design(&self, sc: &Scenario, i: usize, key: &str) -> Arc<Designed> {
+        self.designed(sc, i, true, key)
     }
 
     /// Structure `i` of `sc` designed and analysed as `stiction design` does
     /// ([`Scenario::design`]: explicit gains with an unstable loop are shown, not refused).
     pub fn analysed(&self, sc: &Scenario, i: usize) -> Arc<Designed> {
-        self.designed(sc, i, false)
+        self.designed(sc, i, false, &design_key(sc, i, false))
     }
 
-    fn designed(&self, sc: &Scenario, i: usize, for_run: bool) -> Arc<Designed> {
+    fn designed(&self, sc: &Scenario, i: usize, for_run: bool, key: &str) -> Arc<Designed> {
         let s = &sc.structures[i];
-        let key = format!(
-            "{for_run}\u{1}{:?}\u{1}{}\u{1}{:?}",
-            s.request, s.name, sc.units
-        );
-        if let Some(d) = self.designs.get(&key) {
+        if let Some(d) = self.designs.get(key) {
             return d;
         }
+        let t0 = Instant::now();
         let d = if for_run { sc.prepare(i) } else { sc.design(i) };
         let d: Designed = d.map(|d| {
             let row = export::design_json(&s.name, &d, &sc.units);
             (d, row)
         });
+        self.took(sc, i, 0, t0.elapsed().as_secs_f64());
         let d = Arc::new(d);
-        self.designs.put(key, d.clone(), 16 * 1024);
+        self.designs.put(key.to_string(), d.clone(), 16 * 1024);
         d
     }
 
-    /// Structure `i`'s run with `design`, reduced to `points` per curve.
+    /// Structure `i`'s run with `design`, reduced to `points` per curve; `key` is its
+    /// [`run_key`].
     fn run(
         &self,
         sc: &Scenario,
         i: usize,
         design: &Design,
         points: usize,
-    ) -> Result<Arc<Outcome>, ScenarioError> {
-        let key = run_key(sc, i, points);
-        if let Some(o) = self.runs.get(&key) {
-            return Ok(o);
+        key: &str,
+    ) -> Result<Written, ScenarioError> {
+        if let Some(o) = self.runs.get(key) {
+            return Ok(Ok(o));
         }
+        let t0 = Instant::now();
         let run = sc.run_design(i, design.clone())?;
         let metrics = sc.checked_metrics(i, &run.trace)?;
         let r = StructureResult { run, metrics };
         let tr = &r.run.trace;
         let zoom = traces::zoom(sc, tr);
         let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
+        let json = |lo, hi| {
+            serde_json::to_string(&traces::curves(&r.run.structure, sc, tr, lo, hi, points))
+        };
+        let (curves, zoom_curves) = match (json(0, tr.len()), json(lo, hi)) {
+            (Ok(c), Ok(z)) => (c, z),
+            (Err(e), _) | (_, Err(e)) => return Ok(Err(e)),
+        };
         let o = Arc::new(Outcome {
             metrics: export::metrics_json(&r),
-            curves: traces::curves(&r.run.structure, sc, tr, 0, tr.len(), points),
-            zoom_curves: traces::curves(&r.run.structure, sc, tr, lo, hi, points),
+            curves,
+            zoom_curves,
             zoom,
         });
         // Only a finished run is remembered: a failure (the deadline among them) is not.
-        self.runs.put(key, o.clone(), o.bytes());
-        Ok(o)
+        self.runs.put(key.to_string(), o.clone(), o.bytes());
+        self.took(sc, i, 1, t0.elapsed().as_secs_f64());
+        Ok(Ok(o))
     }
+}
+
+/// Everything a design of structure `i` depends on, and what it is for (a run, or the design
+/// table).
+fn design_key(sc: &Scenario, i: usize, for_run: bool) -> String {
+    let s = &sc.structures[i];
+    format!(
+        "{for_run}\u{1}{:?}\u{1}{}\u{1}{:?}",
+        s.request, s.name, sc.units
+    )
+}
+
+/// The name under which the costs of structure `i`'s work are noted.
+fn cost_key(sc: &Scenario, i: usize) -> String {
+    format!("{}\u{1}{}", sc.name, sc.structures[i].name)
 }
 
 /// Everything a run of structure `i` depends on, and the curve length: the drive, friction,
@@ -150,25 +213,53 @@ pub fn failure_of(sc: &Scenario, e: &ScenarioError) -> Failure {
     }
 }
 
+/// `task(i)` for every `i` in `order`, on every thread of the pool, each thread taking the next
+/// one of `order` when it is free (the longest first keeps the threads busy to the end); the
+/// results in index order.
+fn in_order<R: Send>(order: &[usize], task: &(dyn Fn(usize) -> R + Sync)) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let threads = rayon::current_num_threads().clamp(1, order.len().max(1));
+    let mut done: Vec<(usize, R)> = (0..threads)
+        .into_par_iter()
+        .flat_map_iter(|_| {
+            let mut mine = Vec::new();
+            while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                mine.push((i, task(i)));
+            }
+            mine
+        })
+        .collect();
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
 /// Every structure of `sc` designed, then run by `run` (in parallel, a structure's run right
-/// after its design); the first design error in structure order, else the first run error.
+/// after its design, the structures that took longest last time first); the first design error
+/// in structure order, else the first run error. `remembered(i)`: whether `run` has structure
+/// `i`'s run remembered.
 pub fn per_structure<T: Send>(
     sc: &Scenario,
     memory: &Memory,
+    remembered: &(dyn Fn(usize) -> bool + Sync),
     run: &(dyn Fn(usize, &Design) -> Result<T, ScenarioError> + Sync),
 ) -> Result<Vec<(Arc<Designed>, T)>, Failure> {
     type Done<T> = (Arc<Designed>, Option<Result<T, ScenarioError>>);
-    let done: Vec<Done<T>> = (0..sc.structures.len())
-        .into_par_iter()
-        .map(|i| {
-            let d = memory.design(sc, i);
-            let r = match d.as_ref() {
-                Ok((design, _)) => Some(run(i, design)),
-                Err(_) => None,
-            };
-            (d, r)
-        })
+    let n = sc.structures.len();
+    let keys: Vec<String> = (0..n).map(|i| design_key(sc, i, true)).collect();
+    let expected: Vec<f64> = (0..n)
+        .map(|i| memory.expected(sc, i, &keys[i], remembered(i)))
         .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    // Longest first; a stable sort keeps the structure order among equals.
+    order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+    let done: Vec<Done<T>> = in_order(&order, &|i| {
+        let d = memory.design(sc, i, &keys[i]);
+        let r = match d.as_ref() {
+            Ok((design, _)) => Some(run(i, design)),
+            Err(_) => None,
+        };
+        (d, r)
+    });
     if let Some(e) = done.iter().find_map(|(d, _)| d.as_ref().as_ref().err()) {
         return Err(failure_of(sc, e));
     }
@@ -183,6 +274,9 @@ pub fn per_structure<T: Send>(
     Ok(out)
 }
 
+/// The answer of `/api/simulate` up to its curves, which follow as `traces` (the reduced curves of
+/// each structure) and `zoom` (the [`Zoom`] window with its own `traces`): see
+/// [`Memory::simulate`].
 #[derive(Serialize)]
 struct Simulated<'a> {
     scenario: &'a str,
@@ -195,15 +289,27 @@ struct Simulated<'a> {
     units: Value,
     design: Vec<&'a Value>,
     metrics: Vec<&'a Value>,
-    traces: Vec<&'a Curves>,
-    zoom: ZoomCurves<'a>,
 }
 
-#[derive(Serialize)]
-struct ZoomCurves<'a> {
-    #[serde(flatten)]
-    window: &'a Zoom,
-    traces: Vec<&'a Curves>,
+/// `object` (a struct with fields) written as JSON without its closing `}`: more fields follow.
+fn open_object(out: &mut Vec<u8>, object: &impl Serialize) -> serde_json::Result<()> {
+    serde_json::to_writer(&mut *out, object)?;
+    out.pop();
+    Ok(())
+}
+
+/// `,"key":[a,b,...]` of JSON texts.
+fn json_list<'a>(out: &mut Vec<u8>, key: &str, items: impl Iterator<Item = &'a str>) {
+    out.extend_from_slice(b",\"");
+    out.extend_from_slice(key.as_bytes());
+    out.extend_from_slice(b"\":[");
+    for (i, item) in items.enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(item.as_bytes());
+    }
+    out.push(b']');
 }
 
 /// Unit names of a scenario's results (`p.u.` in per-unit).
@@ -234,19 +340,29 @@ impl Memory {
         map: &dyn Fn(Failure, &Scenario) -> ApiError,
     ) -> Result<Vec<u8>, ApiError> {
         sc.engine.budget.deadline = Some(deadline.at);
-        let done = per_structure(&sc, self, &|i, d| self.run(&sc, i, d, points))
-            .map_err(|f| map(f, &sc))?;
+        let keys: Vec<String> = (0..sc.structures.len())
+            .map(|i| run_key(&sc, i, points))
+            .collect();
+        let remembered = |i: usize| self.runs.contains(&keys[i]);
+        let run = |i: usize, d: &Design| self.run(&sc, i, d, points, &keys[i]);
+        let done = per_structure(&sc, self, &remembered, &run).map_err(|f| map(f, &sc))?;
+        let internal = |e: &serde_json::Error| ApiError::Internal {
+            message: format!("cannot write the answer: {e}"),
+        };
         let rows: Vec<&Value> = done
             .iter()
             .filter_map(|(d, _)| d.as_ref().as_ref().ok().map(|(_, row)| row))
             .collect();
-        let outcomes: Vec<&Outcome> = done.iter().map(|(_, o)| o.as_ref()).collect();
+        let mut outcomes: Vec<&Outcome> = Vec::with_capacity(done.len());
+        for (_, o) in &done {
+            outcomes.push(o.as_ref().map_err(internal)?.as_ref());
+        }
         let zoom = outcomes.first().map(|o| o.zoom.clone()).unwrap_or(Zoom {
             t0: 0.0,
             t1: sc.duration,
             title: String::new(),
         });
-        let body = Simulated {
+        let head = Simulated {
             scenario: &sc.name,
             mode: export::mode_name(&sc),
             duration: sc.duration,
@@ -257,15 +373,25 @@ impl Memory {
             units: units_json(&sc),
             design: rows,
             metrics: outcomes.iter().map(|o| &o.metrics).collect(),
-            traces: outcomes.iter().map(|o| &o.curves).collect(),
-            zoom: ZoomCurves {
-                window: &zoom,
-                traces: outcomes.iter().map(|o| &o.zoom_curves).collect(),
-            },
         };
-        serde_json::to_vec(&body).map_err(|e| ApiError::Internal {
-            message: format!("cannot write the answer: {e}"),
-        })
+        // The curves were written as JSON in the workers: copied, not written again.
+        let curves: usize = outcomes
+            .iter()
+            .map(|o| o.curves.len() + o.zoom_curves.len() + 2)
+            .sum();
+        let mut out = Vec::with_capacity(curves + 16 * 1024);
+        open_object(&mut out, &head).map_err(|e| internal(&e))?;
+        json_list(
+            &mut out,
+            "traces",
+            outcomes.iter().map(|o| o.curves.as_str()),
+        );
+        out.extend_from_slice(b",\"zoom\":");
+        open_object(&mut out, &zoom).map_err(|e| internal(&e))?;
+        let zoomed = outcomes.iter().map(|o| o.zoom_curves.as_str());
+        json_list(&mut out, "traces", zoomed);
+        out.extend_from_slice(b"}}");
+        Ok(out)
     }
 
     /// Every structure's CSV (the command line's columns and units) in one file, a first
@@ -293,11 +419,26 @@ impl Memory {
             }
             Ok(out)
         };
-        let done = per_structure(&sc, self, &rows).map_err(|f| map(f, &sc))?;
+        let done = per_structure(&sc, self, &|_| false, &rows).map_err(|f| map(f, &sc))?;
         let mut out = format!("structure,{}\n", export::csv_header(&sc)).into_bytes();
         for (_, b) in done {
             out.extend_from_slice(&b);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_given_out_in_any_order_comes_back_in_index_order() {
+        for order in [vec![], vec![0], vec![3, 1, 0, 2], vec![6, 5, 4, 3, 2, 1, 0]] {
+            let done = in_order(&order, &|i| i * 10);
+            let mut expected: Vec<usize> = order.iter().map(|i| i * 10).collect();
+            expected.sort_unstable();
+            assert_eq!(done, expected);
+        }
     }
 }
