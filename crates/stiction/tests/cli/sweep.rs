@@ -6,12 +6,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stiction"))
-}
+use super::{bin, chromium};
 
 /// A short position step with hunting (Karnopp friction, mS > mC) and three structures; B's `te`
 /// is given so that a sweep of it can make its design impossible.
@@ -544,18 +541,6 @@ fn out_is_refused_before_any_point_runs() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(f.is_file());
-}
-
-/// The Chromium to render with (as the report check of `tests/cli.rs` finds it).
-fn chromium() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("STICTION_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH").unwrap_or_default();
-    std::env::split_paths(&path)
-        .map(|d| d.join("chromium"))
-        .chain([PathBuf::from("/usr/bin/chromium")])
-        .find(|p| p.is_file())
 }
 
 /// The sweep's `report.html` in headless Chromium at 1400 px: no page error, no table wider than

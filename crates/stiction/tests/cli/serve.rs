@@ -1,6 +1,5 @@
 //! `stiction serve`: the subcommand prints its real address for `--port 0`, listens on loopback
-//! by default and answers the API; a bad `--bind` is bad input (exit 2). (A file of its own so
-//! that it stays apart from the file-writing commands of `cli.rs`.)
+//! by default and answers the API; a bad `--bind` is bad input (exit 2).
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;

@@ -1,6 +1,9 @@
 //! End-to-end tests of the `stiction` command line: every shipped scenario, golden metrics, one
 //! test per bad-input class, and CSV/JSON parsed back against the documented schema.
 
+mod serve;
+mod sweep;
+
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
