@@ -244,6 +244,12 @@ def compare(
         scs = [Scenario.builtin(n) for n in builtin_names()]
     else:
         scs = [s if isinstance(s, Scenario) else Scenario.load(s) for s in scenarios]
+        if not scs:
+            raise InputError(
+                "scenarios: an empty list; give at least one scenario, or None for the built-in study",
+                "scenarios",
+                "an empty list; give at least one scenario, or None for the built-in study",
+            )
     results = json.loads(_native.compare([s._s for s in scs]))
     rows = []
     for sr in results:

@@ -109,6 +109,9 @@ def test_the_built_in_study_compares(cli, tmp_path):
     assert len(t.index.get_level_values("scenario").unique()) == len(stiction.builtin_names())
     rows = stiction.compare(frame=False)
     assert isinstance(rows, list) and rows[0]["scenario"] == t.index[0][0]
+    with pytest.raises(InputError) as e:
+        stiction.compare([])
+    assert e.value.key == "scenarios"
 
 
 def test_a_bad_value_is_the_command_lines_error(cli, root, tmp_path):
