@@ -134,26 +134,27 @@ def test_draws_need_samples(small_file):
 
 
 def test_the_gil_is_released_while_a_sweep_runs(small_file):
-    sw = Sweep(small_file, {"drive.tm_error": (-0.3, 0.3, 400)})
+    sw = Sweep(small_file, {"drive.tm_error": (-0.3, 0.3, 1500)})
 
     def spin(seconds):
         n, end = 0, time.perf_counter() + seconds
         while time.perf_counter() < end:
             n += 1
-        return n
+        return n / seconds
 
     alone = spin(0.2)
     done = threading.Event()
     worker = threading.Thread(target=lambda: (sw.rows(), done.set()))
+    n, t0 = 0, time.perf_counter()
     worker.start()
-    time.sleep(0.02)
-    during = spin(0.2)
-    still_running = not done.is_set()
+    while not done.is_set():
+        n += 1
+    elapsed = time.perf_counter() - t0
     worker.join()
-    assert still_running, "the sweep finished too soon to tell; make it longer"
-    # With the GIL held by the sweep this thread would not run at all; released, it runs at a
-    # good part of its own speed (it shares two cores with the sweep's threads).
-    assert during > 0.1 * alone, (during, alone)
+    assert elapsed > 0.05, f"the sweep took {elapsed} s: too short to tell"
+    # With the GIL held by the sweep this thread would not run until it returned; released, it
+    # runs at a good part of its own rate (it shares two cores with the sweep's threads).
+    assert n / elapsed > 0.1 * alone, (n / elapsed, alone, elapsed)
 
 
 def test_sweeps_pickle(small_file):
