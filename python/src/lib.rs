@@ -259,7 +259,7 @@ impl PyScenario {
     }
 
     /// Units of the trace columns and of the metrics, as JSON.
-    fn units_json(&self) -> PyResult<String> {
+    fn units_json(&self, py: Python<'_>) -> PyResult<String> {
         let sc = &self.sc;
         let cols: serde_json::Map<String, serde_json::Value> = export::CSV_COLUMNS
             .iter()
@@ -271,14 +271,12 @@ impl PyScenario {
                 .iter()
                 .filter_map(|n| export::metric_unit_any(sc, n).map(|u| (n.to_string(), u.into())))
                 .collect();
-        Python::attach(|py| {
-            json_text(&serde_json::json!({
-                "per_unit": sc.units.is_per_unit(),
-                "columns": cols,
-                "metrics": metrics,
-            }))
-            .map_err(|e| e.into_py(py))
-        })
+        json_text(&serde_json::json!({
+            "per_unit": sc.units.is_per_unit(),
+            "columns": cols,
+            "metrics": metrics,
+        }))
+        .map_err(|e| e.into_py(py))
     }
 
     /// The design and exact analysis of every structure (`stiction design --json`), as JSON.
@@ -564,16 +562,15 @@ impl PySweep {
         index: usize,
         count: usize,
     ) -> PyResult<Bound<'py, PyList>> {
-        let shard = Shard::parse(&format!("{index}/{count}"))
-            .map_err(|e| Error::of_sweep("", e).into_py(py))?;
+        let shard = shard_of(py, index, count)?;
         let cols = py.detach(|| {
             let mut rows = Vec::new();
-            let r: std::result::Result<(), std::convert::Infallible> =
-                self.sweep.run(shard, &|_| {}, &mut |mut r| {
-                    rows.append(&mut r);
-                    Ok(())
-                });
-            let _ = r;
+            let Ok(()) =
+                self.sweep
+                    .run::<std::convert::Infallible>(shard, &|_| {}, &mut |mut r| {
+                        rows.append(&mut r);
+                        Ok(())
+                    });
             table_columns(&self.sweep.keys(), &rows)
         });
         columns_py(py, cols)
@@ -592,8 +589,7 @@ impl PySweep {
         index: usize,
         count: usize,
     ) -> PyResult<String> {
-        let shard = Shard::parse(&format!("{index}/{count}"))
-            .map_err(|e| Error::of_sweep("", e).into_py(py))?;
+        let shard = shard_of(py, index, count)?;
         py.detach(|| {
             let label = dir.display().to_string();
             if dir.exists() {
@@ -647,6 +643,11 @@ impl PySweep {
         })
         .map_err(|e| e.into_py(py))
     }
+}
+
+/// The shard `index/count` as `--shard` takes it, checked by the workbench.
+fn shard_of(py: Python<'_>, index: usize, count: usize) -> PyResult<Shard> {
+    Shard::parse(&format!("{index}/{count}")).map_err(|e| Error::of_sweep("", e).into_py(py))
 }
 
 /// The sweep table's columns: `point`, each key, `structure`, `status`, `message`, the metrics
