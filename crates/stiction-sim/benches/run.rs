@@ -4,11 +4,11 @@
 //! * `run_1s_stribeck`, `run_1s_lugre`: position step of 0.01 at t = 0, load step of 0.03 at
 //!   t = 0.5003 s (inside an interval); mostly stuck with Stribeck.
 //! * `run_1s_stribeck_sliding`: trapezoid move of 0.4 (0.5 /s cruise, 5 /s^2), no load, Stribeck:
-//!   sliding almost all the time (the DOPRI5 path's cost per sliding sample).
+//!   sliding almost all the time (the DOP853 path's cost per sliding sample).
 //! * `run_1s_stribeck_low_speed` and `run_1s_stribeck_low_speed_tei_1e-6`: the low-speed scenario
 //!   (speed mode, constant `wR = 0.001` about `wS`, T = 2 ms, Table I speed-loop gains of the
 //!   plant's own `TS = T + Tei`): stick-slip, once with the default `Tei = 0.5 ms` and once with
-//!   `Tei = 1 us` (stiff slip: RODAS4 instead of DOPRI5 in the slip phases).
+//!   `Tei = 1 us` (stiff slip: RODAS4 instead of DOP853 in the slip phases).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

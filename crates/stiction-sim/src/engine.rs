@@ -66,7 +66,7 @@ pub const DEFAULT_STEPS_PER_SAMPLE: u64 = 2000;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WorkBudget {
     /// Most integration work units of one run: every step attempt (accepted or rejected,
-    /// DOPRI5 or RODAS4), every event-search evaluation, every stick phase or closed-form slip
+    /// DOP853 or RODAS4), every event-search evaluation, every stick phase or closed-form slip
     /// piece counts one ([`crate::Hybrid::work`]). `None` (default): [`DEFAULT_STEPS_PER_SAMPLE`]
     /// times the number of samples. Exceeded: [`SimError::StepBudget`], naming the likely cause.
     pub max_steps: Option<u64>,

@@ -147,10 +147,10 @@ pub enum SimError {
 /// The kinds of integration work the budget counts (see [`crate::Hybrid::work`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum WorkKind {
-    /// Dormand-Prince 5(4) steps of slip phases (accepted or rejected).
+    /// Dormand-Prince 8(5,3) steps of slip phases (accepted or rejected).
     Slip,
-    /// Slip steps with the current loop taken exactly (Dormand-Prince 5(4) or RODAS4 on the
-    /// mechanics).
+    /// Slip steps with the current loop taken exactly (Dormand-Prince 8(5,3) or RODAS4 on
+    /// the mechanics).
     StiffSlip,
     /// RODAS4 steps of LuGre (dynamic friction).
     Dynamic,

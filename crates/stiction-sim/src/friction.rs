@@ -250,7 +250,9 @@ impl Stribeck {
     /// The Stribeck level `g(w) = mC + (mS - mC) exp(-(|w|/wS)^d)` (without the viscous part).
     #[inline]
     pub fn level(&self, w: f64) -> f64 {
-        let x = w.abs() / self.stribeck_speed;
+        // The reciprocal does not depend on `w`: off the chain of dependent operations of a
+        // slip stage (a division there would be on it).
+        let x = w.abs() * (1.0 / self.stribeck_speed);
         let e = if self.exponent == 2.0 {
             x * x
         } else {

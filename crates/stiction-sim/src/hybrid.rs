@@ -2,8 +2,8 @@
 //!
 //! Modes: [`FrictionMode::Stuck`] (speed exactly 0, position constant, `m1` follows its exact
 //! exponential), [`FrictionMode::Forward`] / [`FrictionMode::Backward`] (slip on one branch of the
-//! friction curve, Dormand-Prince 5(4) with error control; where the slip dynamics are stiff the
-//! current loop exactly and Dormand-Prince or RODAS4 on the mechanics), [`FrictionMode::Free`] (no friction model), [`FrictionMode::Dynamic`] (LuGre,
+//! friction curve, Dormand-Prince 8(5,3) with error control; where the slip dynamics are stiff
+//! the current loop exactly and Dormand-Prince 5(4) or RODAS4 on the mechanics), [`FrictionMode::Free`] (no friction model), [`FrictionMode::Dynamic`] (LuGre,
 //! Rosenbrock 4(3)). Every mode switch is located inside
 //! the step: breakaway by bisection on the analytic stick solution (or in closed form for a
 //! piecewise-constant load), the slip end `w = 0` by safeguarded Newton iteration on re-integrated
@@ -109,10 +109,10 @@ pub enum SlipIntegrator {
     ///   RODAS4 on the mechanics (`w`, `a`);
     /// - else `1/Tei` above it (a current loop much faster than the sampling): the current loop
     ///   exactly and Dormand-Prince 5(4) on the mechanics;
-    /// - else Dormand-Prince 5(4) on `(m1, w, a)` (the project's drives: `T/Tei <= 4`).
+    /// - else Dormand-Prince 8(5,3) on `(m1, w, a)` (the project's drives: `T/Tei <= 4`).
     #[default]
     Auto,
-    /// Always Dormand-Prince 5(4) on `(m1, w, a)` (explicit: its steps shrink to about `Tei` when
+    /// Always Dormand-Prince 8(5,3) on `(m1, w, a)` (explicit: its steps shrink to about `Tei` when
     /// the current loop is far faster than the sampling).
     Explicit,
     /// Always the current loop exactly and RODAS4 (L-stable, linearly implicit, order 4(3)) on
@@ -140,17 +140,19 @@ struct StepStart<'a> {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SlipStep {
-    /// Dormand-Prince 5(4) on `(m1, w, a)`.
+    /// Dormand-Prince 8(5,3) on `(m1, w, a)`.
     Explicit,
-    /// Current loop exact, Dormand-Prince 5(4) on the mechanics.
+    /// Current loop exact, Dormand-Prince 5(4) on the mechanics (each stage also evaluates the
+    /// current loop's transient: the lower order is cheaper there).
     SplitExplicit,
     /// Current loop exact, RODAS4 on the mechanics.
     SplitImplicit,
 }
 
 /// The limit of [`SlipIntegrator::Auto`]: a rate (`1/Tei` or `|d mf/dw|/TM`) times the interval `T`
-/// above this makes a slip step stiff. Dormand-Prince on `(m1, w, a)` would then need more than
-/// `T rate / 3.3 = 3` steps per interval for stability alone. The project's drives have
+/// above this makes a slip step stiff. Dormand-Prince 8(5,3) on `(m1, w, a)` (real stability
+/// boundary `h rate = 6.4`) would then need more than `T rate / 6.4 = 1.6` steps per interval for
+/// stability alone, and many more for accuracy once the rate's mode is excited. The project's drives have
 /// `T/Tei = 2` or `4` and a default Stribeck curve `T max|d mf/dw| / TM = 0.26` or `0.51`: they
 /// keep the explicit path.
 pub const STIFF_SLIP_RATIO: f64 = 10.0;
@@ -202,6 +204,11 @@ pub struct Hybrid<'p, F: Friction> {
     /// Length of the current `advance` interval (the sampling time in a run).
     interval: f64,
     h: f64,
+    /// Upper bound of the first step of the next slip phase: the controller's proposal after the
+    /// first step of the last one (`INFINITY` before any). A phase starts where the input has just
+    /// jumped (a new sample, a breakaway), so the step memory from the smooth end of the last
+    /// interval would be rejected there; the last start's proposal is not.
+    h_first: f64,
     events: u32,
     last_event: Option<(f64, FrictionMode)>,
     /// Number of accepted integration steps so far (diagnostics).
@@ -256,6 +263,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
             slope_bound_over_tm: friction.slip_slope_bound() / plant.tm,
             interval: 0.0,
             h: plant.tei * 0.1,
+            h_first: f64::INFINITY,
             events: 0,
             last_event: None,
             steps: 0,
@@ -279,7 +287,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         self.next_check = self.total_work;
     }
 
-    /// Work spent so far: every integration step attempt (accepted or rejected, DOPRI5 or
+    /// Work spent so far: every integration step attempt (accepted or rejected, DOP853 or
     /// RODAS4), every evaluation of an event search (zero-speed location, dip search, breakaway
     /// search) and every stick phase or closed-form slip piece counts one unit.
     pub fn work(&self) -> u64 {
@@ -737,7 +745,7 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     /// end, the next step's `f0`; `StepOut::err` the local error estimate). `None` if the RODAS4
     /// matrix is singular at this `h`.
     ///
-    /// [`SlipStep::Explicit`]: Dormand-Prince 5(4) on `(m1, w, a)`. The split steps take the
+    /// [`SlipStep::Explicit`]: Dormand-Prince 8(5,3) on `(m1, w, a)`. The split steps take the
     /// current loop exactly, `m1 = u + d E`, `d = m1(t) - u`, `E = exp(-tau/Tei)`, and integrate
     /// the mechanics in the variables `v = w - phi`, `b = a - psi` that remove its transient
     /// exactly: `phi = (d Tei/TM)(1 - E)`, `psi = (d Tei/(TM TB))(tau - Tei (1 - E))`, so
@@ -757,13 +765,13 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         }
     }
 
-    /// One Dormand-Prince 5(4) step on `(m1, w, a)`, the right-hand side inlined into every
+    /// One Dormand-Prince 8(5,3) step on `(m1, w, a)`, the right-hand side inlined into every
     /// stage ([`SlipRhs`]: a closure there ends up called per stage, about 20 % more
     /// instructions on the benches).
     #[inline]
     fn explicit_step(&self, s: Slip, from: StepStart<'_>, h: f64) -> ode::StepOut<3> {
         let (Slip { u, dir, .. }, StepStart { t, y, f: f0 }) = (s, from);
-        ode::dopri5(&mut SlipRhs { hy: self, u, dir }, t, y, f0, h)
+        ode::dop853(&mut SlipRhs { hy: self, u, dir }, t, y, f0, h)
     }
 
     /// The split slip step of [`Hybrid::slip_step`] (`implicit`: RODAS4 on the mechanics).
@@ -852,6 +860,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
         let mut y = [s.m1, s.w, s.a];
         let mut f0 = self.rhs_slip(t, &y, u, dir);
         let mut rejected_last = false;
+        let mut first = true;
+        self.h = self.h.min(self.h_first);
         let fixed = self.fixed_slip_method();
         while t < end {
             let h = self.step_size(t, end);
@@ -893,11 +903,12 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     } else {
                         fac
                     }
-                } else if err < 1.9e-4 {
-                    // 0.9 err^(-1/5), clamped to [0.2, 5]; (0.9/5)^5 = 1.9e-4 saves the powf
-                    5.0
-                } else {
+                } else if method == SlipStep::SplitExplicit {
+                    // DOPRI5: 0.9 err^(-1/5)
                     (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                } else {
+                    // DOP853: 0.9 err^(-1/8), three square roots instead of a powf
+                    (0.9 / err.sqrt().sqrt().sqrt()).clamp(0.2, 5.0)
                 };
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);
@@ -906,6 +917,10 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     continue;
                 }
                 rejected_last = false;
+                if first {
+                    self.h_first = next_h(self.h, h, fac);
+                    first = false;
+                }
                 // Keep the step memory when this step was shortened by a stop.
                 self.h = next_h(self.h, h, fac);
             }
@@ -1057,7 +1072,8 @@ impl<'p, F: Friction> Hybrid<'p, F> {
     }
 
     /// Finds the first `tau` in `(0, h]` where `dir * w` reaches 0, by safeguarded Newton iteration on
-    /// the integrated solution (each evaluation a single DOPRI step of size `tau` from the step start),
+    /// the integrated solution (each evaluation a single step of the slip's method, of size `tau`
+    /// from the step start),
     /// to a bracket width of `event_tolerance`. Returns `tau` and the state there.
     fn locate_zero_speed(
         &self,

@@ -1,12 +1,16 @@
 //! Single steps of the two embedded Runge-Kutta methods used between samples.
 //!
-//! * [`dopri5`]: Dormand-Prince 5(4), explicit, FSAL, for the non-stiff slip dynamics.
+//! * [`dop853`]: Dormand-Prince 8(5,3), explicit, FSAL, for the non-stiff slip dynamics: at the
+//!   engine's tolerances it takes about a third of the steps of the 5(4) pair, each of twice the
+//!   evaluations.
+//! * [`dopri5`]: Dormand-Prince 5(4), explicit, FSAL, for the mechanics of the split slip step
+//!   (current loop exact), where each stage also evaluates an exponential of the transient.
 //! * [`rodas4`]: Hairer and Wanner's RODAS4, a 4(3) Rosenbrock method (L-stable, stiffly accurate,
 //!   linearly implicit) for the stiff LuGre dynamics; the caller supplies the linear solve.
 
 #![allow(clippy::needless_range_loop)] // index loops read clearer for the small fixed arrays
 
-/// Result of one embedded step: the new state, the derivative there (FSAL for DOPRI), and the
+/// Result of one embedded step: the new state, the derivative there (FSAL for DOP853), and the
 /// vector of local error estimates.
 pub(crate) struct StepOut<const N: usize> {
     pub y: [f64; N],
@@ -107,6 +111,249 @@ pub(crate) fn dopri5<const N: usize>(
         err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
     }
     StepOut { y: y1, f: k7, err }
+}
+
+// Dormand-Prince 8(5,3) tableau (Hairer, Norsett, Wanner, vol. I, sec. II.10, the code DOP853):
+// twelve stages, an order-8 solution, embedded order-5 and order-3 error estimates.
+mod dp8 {
+    pub const C2: f64 = 0.05260015195876773;
+    pub const C3: f64 = 0.0789002279381516;
+    pub const C4: f64 = 0.1183503419072274;
+    pub const C5: f64 = 0.2816496580927726;
+    pub const C6: f64 = 0.3333333333333333;
+    pub const C7: f64 = 0.25;
+    pub const C8: f64 = 0.3076923076923077;
+    pub const C9: f64 = 0.6512820512820513;
+    pub const C10: f64 = 0.6;
+    pub const C11: f64 = 0.8571428571428571;
+    pub const C12: f64 = 1.0;
+    pub const A2_1: f64 = 0.05260015195876773;
+    pub const A3_1: f64 = 0.0197250569845379;
+    pub const A3_2: f64 = 0.0591751709536137;
+    pub const A4_1: f64 = 0.02958758547680685;
+    pub const A4_3: f64 = 0.08876275643042054;
+    pub const A5_1: f64 = 0.2413651341592667;
+    pub const A5_3: f64 = -0.8845494793282861;
+    pub const A5_4: f64 = 0.924834003261792;
+    pub const A6_1: f64 = 0.037037037037037035;
+    pub const A6_4: f64 = 0.17082860872947386;
+    pub const A6_5: f64 = 0.12546768756682242;
+    pub const A7_1: f64 = 0.037109375;
+    pub const A7_4: f64 = 0.17025221101954405;
+    pub const A7_5: f64 = 0.06021653898045596;
+    pub const A7_6: f64 = -0.017578125;
+    pub const A8_1: f64 = 0.03709200011850479;
+    pub const A8_4: f64 = 0.17038392571223998;
+    pub const A8_5: f64 = 0.10726203044637328;
+    pub const A8_6: f64 = -0.015319437748624402;
+    pub const A8_7: f64 = 0.008273789163814023;
+    pub const A9_1: f64 = 0.6241109587160757;
+    pub const A9_4: f64 = -3.3608926294469414;
+    pub const A9_5: f64 = -0.868219346841726;
+    pub const A9_6: f64 = 27.59209969944671;
+    pub const A9_7: f64 = 20.154067550477894;
+    pub const A9_8: f64 = -43.48988418106996;
+    pub const A10_1: f64 = 0.47766253643826434;
+    pub const A10_4: f64 = -2.4881146199716677;
+    pub const A10_5: f64 = -0.590290826836843;
+    pub const A10_6: f64 = 21.230051448181193;
+    pub const A10_7: f64 = 15.279233632882423;
+    pub const A10_8: f64 = -33.28821096898486;
+    pub const A10_9: f64 = -0.020331201708508627;
+    pub const A11_1: f64 = -0.9371424300859873;
+    pub const A11_4: f64 = 5.186372428844064;
+    pub const A11_5: f64 = 1.0914373489967295;
+    pub const A11_6: f64 = -8.149787010746927;
+    pub const A11_7: f64 = -18.52006565999696;
+    pub const A11_8: f64 = 22.739487099350505;
+    pub const A11_9: f64 = 2.4936055526796523;
+    pub const A11_10: f64 = -3.0467644718982196;
+    pub const A12_1: f64 = 2.273310147516538;
+    pub const A12_4: f64 = -10.53449546673725;
+    pub const A12_5: f64 = -2.0008720582248625;
+    pub const A12_6: f64 = -17.9589318631188;
+    pub const A12_7: f64 = 27.94888452941996;
+    pub const A12_8: f64 = -2.8589982771350235;
+    pub const A12_9: f64 = -8.87285693353063;
+    pub const A12_10: f64 = 12.360567175794303;
+    pub const A12_11: f64 = 0.6433927460157636;
+    pub const B1: f64 = 0.054293734116568765;
+    pub const B6: f64 = 4.450312892752409;
+    pub const B7: f64 = 1.8915178993145003;
+    pub const B8: f64 = -5.801203960010585;
+    pub const B9: f64 = 0.3111643669578199;
+    pub const B10: f64 = -0.1521609496625161;
+    pub const B11: f64 = 0.20136540080403034;
+    pub const B12: f64 = 0.04471061572777259;
+    pub const E5_1: f64 = 0.01312004499419488;
+    pub const E5_6: f64 = -1.2251564463762044;
+    pub const E5_7: f64 = -0.4957589496572502;
+    pub const E5_8: f64 = 1.6643771824549864;
+    pub const E5_9: f64 = -0.35032884874997366;
+    pub const E5_10: f64 = 0.3341791187130175;
+    pub const E5_11: f64 = 0.08192320648511571;
+    pub const E5_12: f64 = -0.022355307863886294;
+    pub const E3_1: f64 = -0.18980075407240762;
+    pub const E3_6: f64 = 4.450312892752409;
+    pub const E3_7: f64 = 1.8915178993145003;
+    pub const E3_8: f64 = -5.801203960010585;
+    pub const E3_9: f64 = -0.4226823213237919;
+    pub const E3_10: f64 = -0.1521609496625161;
+    pub const E3_11: f64 = 0.20136540080403034;
+    pub const E3_12: f64 = 0.02265179219836082;
+}
+
+/// One Dormand-Prince 8(5,3) step of size `h` from `(t, y)` with `f0 = f(t, y)`: twelve stages
+/// (eleven evaluations) and `f` at the end (the next step's `f0`). `StepOut::err` combines the
+/// order-5 and order-3 estimates `e5`, `e3` per component as `e5 |e5| / sqrt(e5^2 + e3^2/100)`,
+/// the estimate of DOP853 (of order 8 as `h` goes to 0) taken component by component, which a
+/// weighted norm scales like any other local error.
+#[inline]
+pub(crate) fn dop853<const N: usize>(
+    f: &mut impl Rhs<N>,
+    t: f64,
+    y: &[f64; N],
+    f0: &[f64; N],
+    h: f64,
+) -> StepOut<N> {
+    use dp8::*;
+    let k1 = *f0;
+    let k2 = f.eval(t + C2 * h, &lin(y, h, &[(A2_1, &k1)]));
+    let k3 = f.eval(t + C3 * h, &lin(y, h, &[(A3_1, &k1), (A3_2, &k2)]));
+    let k4 = f.eval(t + C4 * h, &lin(y, h, &[(A4_1, &k1), (A4_3, &k3)]));
+    let k5 = f.eval(
+        t + C5 * h,
+        &lin(y, h, &[(A5_1, &k1), (A5_3, &k3), (A5_4, &k4)]),
+    );
+    let k6 = f.eval(
+        t + C6 * h,
+        &lin(y, h, &[(A6_1, &k1), (A6_4, &k4), (A6_5, &k5)]),
+    );
+    let k7 = f.eval(
+        t + C7 * h,
+        &lin(y, h, &[(A7_1, &k1), (A7_4, &k4), (A7_5, &k5), (A7_6, &k6)]),
+    );
+    let k8 = f.eval(
+        t + C8 * h,
+        &lin(
+            y,
+            h,
+            &[
+                (A8_1, &k1),
+                (A8_4, &k4),
+                (A8_5, &k5),
+                (A8_6, &k6),
+                (A8_7, &k7),
+            ],
+        ),
+    );
+    let k9 = f.eval(
+        t + C9 * h,
+        &lin(
+            y,
+            h,
+            &[
+                (A9_1, &k1),
+                (A9_4, &k4),
+                (A9_5, &k5),
+                (A9_6, &k6),
+                (A9_7, &k7),
+                (A9_8, &k8),
+            ],
+        ),
+    );
+    let k10 = f.eval(
+        t + C10 * h,
+        &lin(
+            y,
+            h,
+            &[
+                (A10_1, &k1),
+                (A10_4, &k4),
+                (A10_5, &k5),
+                (A10_6, &k6),
+                (A10_7, &k7),
+                (A10_8, &k8),
+                (A10_9, &k9),
+            ],
+        ),
+    );
+    let k11 = f.eval(
+        t + C11 * h,
+        &lin(
+            y,
+            h,
+            &[
+                (A11_1, &k1),
+                (A11_4, &k4),
+                (A11_5, &k5),
+                (A11_6, &k6),
+                (A11_7, &k7),
+                (A11_8, &k8),
+                (A11_9, &k9),
+                (A11_10, &k10),
+            ],
+        ),
+    );
+    let k12 = f.eval(
+        t + C12 * h,
+        &lin(
+            y,
+            h,
+            &[
+                (A12_1, &k1),
+                (A12_4, &k4),
+                (A12_5, &k5),
+                (A12_6, &k6),
+                (A12_7, &k7),
+                (A12_8, &k8),
+                (A12_9, &k9),
+                (A12_10, &k10),
+                (A12_11, &k11),
+            ],
+        ),
+    );
+    let y1 = lin(
+        y,
+        h,
+        &[
+            (B1, &k1),
+            (B6, &k6),
+            (B7, &k7),
+            (B8, &k8),
+            (B9, &k9),
+            (B10, &k10),
+            (B11, &k11),
+            (B12, &k12),
+        ],
+    );
+    let f1 = f.eval(t + h, &y1);
+    let mut err = [0.0; N];
+    for i in 0..N {
+        let e5 = E5_1 * k1[i]
+            + E5_6 * k6[i]
+            + E5_7 * k7[i]
+            + E5_8 * k8[i]
+            + E5_9 * k9[i]
+            + E5_10 * k10[i]
+            + E5_11 * k11[i]
+            + E5_12 * k12[i];
+        let e3 = E3_1 * k1[i]
+            + E3_6 * k6[i]
+            + E3_7 * k7[i]
+            + E3_8 * k8[i]
+            + E3_9 * k9[i]
+            + E3_10 * k10[i]
+            + E3_11 * k11[i]
+            + E3_12 * k12[i];
+        let d = (e5 * e5 + 0.01 * e3 * e3).sqrt();
+        err[i] = if d > 0.0 {
+            h * e5 * (e5.abs() / d)
+        } else {
+            0.0
+        };
+    }
+    StepOut { y: y1, f: f1, err }
 }
 
 // RODAS4 (Hairer & Wanner, Solving ODEs II, sec. IV.7; coefficients of `rodas.f`, METH = 1):
@@ -287,7 +534,14 @@ mod tests {
     use super::*;
 
     /// Global error of `n` fixed steps on y' = [y1, -y0] (a rotation), exact solution known.
-    fn rotation_error(n: usize, rosen: bool) -> f64 {
+    #[derive(Clone, Copy)]
+    enum Method {
+        Dopri5,
+        Dop853,
+        Rodas4,
+    }
+
+    fn rotation_error(n: usize, method: Method) -> f64 {
         let mut f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
         let jac = [[0.0, 1.0], [-1.0, 0.0]];
         let h = 1.0 / n as f64;
@@ -295,10 +549,10 @@ mod tests {
         let mut t = 0.0;
         for _ in 0..n {
             let f0 = f(t, &y);
-            y = if rosen {
-                rodas4(&mut f, &dense(&jac, h), t, &y, &f0, &[0.0; 2], h).y
-            } else {
-                dopri5(&mut f, t, &y, &f0, h).y
+            y = match method {
+                Method::Rodas4 => rodas4(&mut f, &dense(&jac, h), t, &y, &f0, &[0.0; 2], h).y,
+                Method::Dopri5 => dopri5(&mut f, t, &y, &f0, h).y,
+                Method::Dop853 => dop853(&mut f, t, &y, &f0, h).y,
             };
             t += h;
         }
@@ -307,13 +561,47 @@ mod tests {
 
     #[test]
     fn dopri5_has_order_five() {
-        let p = (rotation_error(10, false) / rotation_error(20, false)).log2();
+        let p = (rotation_error(10, Method::Dopri5) / rotation_error(20, Method::Dopri5)).log2();
         assert!((p - 5.0).abs() < 0.3, "observed order {p}");
     }
 
     #[test]
+    fn dop853_has_order_eight() {
+        // n = 2 and 4 (h = 0.5, 0.25): errors of about 3e-10 and 1e-12, far above rounding.
+        let (e2, e4) = (
+            rotation_error(2, Method::Dop853),
+            rotation_error(4, Method::Dop853),
+        );
+        let p = (e2 / e4).log2();
+        assert!((p - 8.0).abs() < 0.5, "observed order {p} ({e2:e}, {e4:e})");
+    }
+
+    #[test]
+    fn dop853_error_estimate_has_order_eight_and_bounds_the_local_error() {
+        // One step on y' = [y1, -y0] from (1, 0): the local error of the step against the exact
+        // rotation, and the estimate, at h and h/2.
+        let step = |h: f64| {
+            let mut f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
+            let out = dop853(&mut f, 0.0, &[1.0, 0.0], &[0.0, -1.0], h);
+            let local = ((out.y[0] - h.cos()).powi(2) + (out.y[1] + h.sin()).powi(2)).sqrt();
+            let est = (out.err[0].powi(2) + out.err[1].powi(2)).sqrt();
+            (local, est)
+        };
+        let (l1, e1) = step(0.4);
+        let (l2, e2) = step(0.2);
+        let p = (e1 / e2).log2();
+        // The estimate goes as h^8 (e5^2 / e3 with e5 ~ h^6 and e3 ~ h^4), the true error as h^9:
+        // it overestimates by a growing margin as h shrinks, never underestimates.
+        assert!((p - 8.0).abs() < 0.6, "estimate order {p} ({e1:e}, {e2:e})");
+        assert!(
+            e1 >= l1 && e2 >= l2,
+            "estimates {e1:e} {e2:e} below errors {l1:e} {l2:e}"
+        );
+    }
+
+    #[test]
     fn rodas4_has_order_four() {
-        let p = (rotation_error(20, true) / rotation_error(40, true)).log2();
+        let p = (rotation_error(20, Method::Rodas4) / rotation_error(40, Method::Rodas4)).log2();
         assert!((p - 4.0).abs() < 0.3, "observed order {p}");
     }
 

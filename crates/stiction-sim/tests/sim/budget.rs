@@ -108,7 +108,7 @@ fn compare(what: &str, run: &Trace, reference: &Trace) -> f64 {
 
 #[test]
 fn default_drive_never_takes_the_stiff_path() {
-    // The project's drive (T/Tei = 2, Stribeck T max|mf'|/TM = 0.26) stays on DOPRI5: the
+    // The project's drive (T/Tei = 2, Stribeck T max|mf'|/TM = 0.26) stays on DOP853: the
     // accuracy tests of the explicit path keep covering the default runs.
     let tr = stribeck_loop(plant(0.5e-3, 0.1), IntegratorConfig::default(), 0.4).unwrap();
     assert_eq!(tr.stiff_slip_steps, 0);

@@ -1,4 +1,4 @@
-//! Convergence: fixed-step runs show the order of each method (DOPRI5: 5, RODAS4: 4), and the
+//! Convergence: fixed-step runs show the order of each method (DOP853: 8, RODAS4: 4), and the
 //! default adaptive setting is within 1e-7 (relative to the largest position of the run) of a
 //! converged solution at every sample, for stick-slip closed-loop runs.
 
@@ -63,16 +63,16 @@ fn observed_orders(f: FrictionModel, init: InitialState, steps: &[f64]) -> Vec<f
 }
 
 #[test]
-fn dopri5_slip_integration_has_order_five() {
+fn dop853_slip_integration_has_order_eight() {
     let init = InitialState {
         speed: 0.05,
         torque: 0.15,
         ..InitialState::default()
     };
-    let p = observed_orders(Stribeck::default().into(), init, &[2e-4, 1e-4, 5e-5]);
+    let p = observed_orders(Stribeck::default().into(), init, &[1e-3, 5e-4, 2.5e-4]);
     eprintln!("observed orders {p:?}");
     for o in p {
-        assert!((o - 5.0).abs() < 0.5, "observed order {o}");
+        assert!((o - 8.0).abs() < 0.5, "observed order {o}");
     }
 }
 
@@ -183,7 +183,7 @@ fn default_accuracy(f: FrictionModel) {
 #[test]
 fn closed_form_slip_equals_the_runge_kutta_slip() {
     // Karnopp without cogging takes the closed-form path; a zero-amplitude cogging forces the
-    // DOPRI5 path on the same dynamics: two independent integrators of the same hybrid system.
+    // DOP853 path on the same dynamics: two independent integrators of the same hybrid system.
     let plant = Plant {
         load: Signal::Step {
             amplitude: 0.03,
@@ -220,7 +220,7 @@ fn closed_form_slip_equals_the_runge_kutta_slip() {
     );
     let scale = max_abs(&exact.position);
     let err = max_diff(&exact.position, &rk.position) / scale;
-    eprintln!("closed form vs DOPRI5 (rtol 1e-13): {err:e}");
+    eprintln!("closed form vs DOP853 (rtol 1e-13): {err:e}");
     assert!(err <= 1e-10, "{err:e}");
     assert_eq!(exact.mode, rk.mode);
 }

@@ -98,9 +98,9 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
     /// Two independent integrators of the same hybrid system: the closed-form slip (affine friction,
-    /// no cogging) and DOPRI5 at rtol 1e-12 (forced by a zero-amplitude cogging), under random ZOH
+    /// no cogging) and DOP853 at rtol 1e-12 (forced by a zero-amplitude cogging), under random ZOH
     /// torques, Coulomb/Karnopp parameters, loads and initial speeds. Tolerance 1e-9 of the speed and
-    /// position scales: the DOPRI5 local error at rtol 1e-12 accumulated over 40 intervals; plus, for
+    /// position scales: the DOP853 local error at rtol 1e-12 accumulated over 40 intervals; plus, for
     /// the position, event times that agree to 1e-12 s, each worth up to 1e-12 s times the largest
     /// speed (TB = 1), over at most 10 events (a drive that barely moves has a position scale so small
     /// that this absolute part dominates).

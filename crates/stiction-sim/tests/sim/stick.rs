@@ -123,7 +123,7 @@ fn breakaway_under_sine_load() {
     );
 }
 
-/// `runge_kutta`: a zero-amplitude cogging disables the closed-form slip, so the DOPRI5 path and its
+/// `runge_kutta`: a zero-amplitude cogging disables the closed-form slip, so the DOP853 path and its
 /// Newton event location on re-integrated steps are tested against the same analytic stop time.
 fn coast(mc: f64, kv: f64, w0: f64, runge_kutta: bool) {
     let plant = Plant {
@@ -175,7 +175,7 @@ fn coast(mc: f64, kv: f64, w0: f64, runge_kutta: bool) {
     }
     let (te, mode) = h.last_event().unwrap();
     assert_eq!(mode, FrictionMode::Stuck);
-    // event tolerance 1e-12 s. With DOPRI5 the integrated speed also carries the local error, far
+    // event tolerance 1e-12 s. With DOP853 the integrated speed also carries the local error, far
     // below that here (w is linear in t for kv = 0, integrated exactly up to rounding; for kv > 0 the
     // slow exp(-kv t/TM) at rtol 1e-8): measured <= 5e-13 s on both paths.
     assert!(
@@ -196,7 +196,7 @@ fn coast(mc: f64, kv: f64, w0: f64, runge_kutta: bool) {
     for k in 0..tr.len() {
         let t = tr.t[k];
         if t < t_stop {
-            // 1e-10 relative: the closed-form path is exact up to rounding, DOPRI5 runs at the
+            // 1e-10 relative: the closed-form path is exact up to rounding, DOP853 runs at the
             // default rtol 1e-8 per step on a smooth, decaying solution
             assert!((tr.speed[k] - w_exact(t)).abs() <= 1e-10 * wa, "t={t}");
             assert_ne!(tr.mode[k], FrictionMode::Stuck);
@@ -240,7 +240,7 @@ fn coulomb_viscous_coast_down_stops_at_analytic_time() {
 /// `t0 = (TM/kv) ln(1 - w0/wi)`, `TB a(t) = wi t + (w0 - wi)(TM/kv)(1 - exp(-kv t/TM))`.
 /// At `t0` the net torque is `m1`: stuck for good if `|m1| <= mS`, else slip forward on
 /// `TM w' = m1 - mC - kv w`, `w = ((m1 - mC)/kv)(1 - exp(-kv (t - t0)/TM))`.
-/// `runge_kutta`: zero-amplitude cogging forces the DOPRI5 path (else the closed-form slip).
+/// `runge_kutta`: zero-amplitude cogging forces the DOP853 path (else the closed-form slip).
 fn reach_zero_speed(m1: f64, runge_kutta: bool) {
     let w0 = -0.05;
     let plant = Plant {
@@ -282,7 +282,7 @@ fn reach_zero_speed(m1: f64, runge_kutta: bool) {
     }
     let (te, mode) = h.last_event().unwrap();
     // event tolerance 1e-12 s (measured 5e-13 s on both paths: the bracket's upper end); the
-    // integrated speed's own error (DOPRI5, rtol 1e-8 on a slow exponential) is far below it
+    // integrated speed's own error (DOP853, rtol 1e-8 on a slow exponential) is far below it
     assert!(
         (te - t0).abs() <= 1e-12,
         "w = 0 at {te} vs analytic {t0} (diff {:e})",
@@ -437,13 +437,13 @@ fn breakaway_against_cogging_at_the_stuck_position() {
     }
 }
 
-/// A shallow dip of the speed through zero and back that lies inside one DOPRI5 step. Forward slip
+/// A shallow dip of the speed through zero and back that lies inside one DOP853 step. Forward slip
 /// of the Karnopp drive with the motor torque held at `m1 = u = mC` and a 1 Hz sine load
 /// `m2 = A sin(wf t)`: `TM w' = -kv w - A sin(wf t)`, linear, so
 /// `w(t) = Wp(t) + (w0 - Wp(0)) exp(-kv t/TM)` with the periodic `Wp = P sin + Q cos`,
 /// `P = -A kv/D`, `Q = A TM wf/D`, `D = kv^2 + (TM wf)^2`. With `w0 = 0.16319` the speed dips to
-/// about -3.5e-6 around t = 0.5 s for about 3 ms, while the smooth solution lets DOPRI5 take steps of
-/// several ms: both step ends can be positive. At `w = 0` the net torque `mC - m2` is about 0.07
+/// about -3.5e-6 around t = 0.5 s for about 3 ms, while the smooth solution lets DOP853 take steps of
+/// tens of ms: both step ends can be positive. At `w = 0` the net torque `mC - m2` is about 0.07
 /// `<= mS`, so the shaft must stick there (until `m2 < -0.03` at about 0.60 s).
 #[test]
 fn a_zero_crossing_and_back_inside_one_step_is_not_missed() {
@@ -509,12 +509,13 @@ fn a_zero_crossing_and_back_inside_one_step_is_not_missed() {
         assert_eq!(mode, FrictionMode::Stuck);
         assert_eq!((s.mode, s.w), (FrictionMode::Stuck, 0.0));
         // The event time carries the integrated speed's error divided by the slope
-        // |w'| = sqrt(2 w'' depth) ~ 4.6e-3 /s where the dip crosses zero: 1e-8 s allows a speed
-        // error of 5e-11, far below the dip depth 3.5e-6 and its width 3 ms. Measured 3.0e-10 s
-        // adaptive (21 accepted steps over 0.55 s, ~25 ms each, 8x the dip) and 1.0e-11 s with 11 ms
-        // fixed steps.
+        // |w'| = sqrt(2 w'' depth) ~ 4.6e-3 /s where the dip crosses zero: 3e-8 s allows a speed
+        // error of 1.4e-10, far below the dip depth 3.5e-6 and its width 3 ms, and a tenth of the
+        // local error the tolerance admits per step (rtol |w| ~ 1.6e-9). Measured 9.5e-9 s
+        // adaptive (9 accepted steps over 0.55 s, ~60 ms each, 20x the dip) and 7.5e-15 s with
+        // 11 ms fixed steps.
         assert!(
-            (te - t_zero).abs() <= 1e-8,
+            (te - t_zero).abs() <= 3e-8,
             "{cfg:?}: stuck at {te} vs analytic zero {t_zero} (diff {:e})",
             te - t_zero
         );

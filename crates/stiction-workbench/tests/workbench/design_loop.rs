@@ -44,7 +44,7 @@ fn engine_equals_the_exact_discrete_state_space_for_every_default_design() {
             };
             // Tighter than the default (rtol 1e-8). Friction off with a step load takes the
             // closed-form slip path, which does not use rtol/atol, so this is harmless; it would
-            // matter on the DOPRI5 path: m1R contains Kw*wm = Kw*(TB/T)*(a[k]-a[k-1]), which
+            // matter on the DOP853 path: m1R contains Kw*wm = Kw*(TB/T)*(a[k]-a[k-1]), which
             // amplifies the position error by ~1e4-1e5, and this test compares every output, m1R
             // included, at 1e-9.
             let cfg = EngineConfig {
