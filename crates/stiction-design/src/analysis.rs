@@ -100,13 +100,17 @@ pub fn continuous_step(
     let phi = e.view((0, 0), (order, order)).into_owned();
     let gam = e.view((0, order), (order, 1)).into_owned();
     let mut x = DVector::<f64>::zeros(order);
+    let mut next = DVector::<f64>::zeros(order);
     let mut time = Vec::with_capacity(n);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         time.push(k as f64 * h);
         // y = x1 / lead (the normalized A has constant term b0 = 1)
         out.push(x[0] / lead);
-        x = &phi * &x + &gam;
+        // x <- phi x + gam in place (no vector allocated per step)
+        next.gemv(1.0, &phi, &x, 0.0);
+        next += &gam;
+        std::mem::swap(&mut x, &mut next);
     }
     Ok(StepResponse::from_samples(time, out, Vec::new(), 1.0))
 }

@@ -9,7 +9,6 @@ use axum::extract::{RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use http_body_util::{BodyExt, LengthLimitError, Limited};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use stiction_sim::Trace;
@@ -389,9 +388,11 @@ pub async fn design(State(st): State<AppState>, headers: HeaderMap, body: Body) 
             let (sc, _) = intake::scenario(&src, format)?;
             let scs = [sc];
             let sc = &scs[0];
-            let rows: Vec<Value> = (0..sc.structures.len())
-                .into_par_iter()
-                .map(|i| match st2.memory().analysed(sc, i).as_ref() {
+            let rows: Vec<Value> = st2
+                .memory()
+                .analysed_all(sc)
+                .iter()
+                .map(|d| match d.as_ref() {
                     Ok((_, row)) => Ok(row.clone()),
                     Err(e) => Err(failure(work::failure_of(sc, e), &scs, deadline)),
                 })

@@ -110,6 +110,19 @@ impl Memory {
         self.designed(sc, i, false, &design_key(sc, i, false))
     }
 
+    /// [`Memory::analysed`] for every structure of `sc`, in parallel, the designs that took
+    /// longest last time given out first; in structure order.
+    pub fn analysed_all(&self, sc: &Scenario) -> Vec<Arc<Designed>> {
+        let n = sc.structures.len();
+        let keys: Vec<String> = (0..n).map(|i| design_key(sc, i, false)).collect();
+        let expected: Vec<f64> = (0..n)
+            .map(|i| self.expected(sc, i, &keys[i], true))
+            .collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+        in_order(&order, &|i| self.designed(sc, i, false, &keys[i]))
+    }
+
     fn designed(&self, sc: &Scenario, i: usize, for_run: bool, key: &str) -> Arc<Designed> {
         let s = &sc.structures[i];
         if let Some(d) = self.designs.get(key) {
