@@ -16,8 +16,13 @@ use stiction_workbench::{Failure, Format, Scenario, describe, export, input, mes
 
 /// Why a call failed, before it becomes a Python exception (built with the GIL held).
 enum Error {
-    /// Bad input (the command line's exit 2): `label` is the file's name at the start of the text.
-    Input { label: String, message: String },
+    /// Bad input (the command line's exit 2): `label` is the file's name at the start of the text,
+    /// `key` the key it names where the text alone does not tell (a structure by its place).
+    Input {
+        label: String,
+        message: String,
+        key: Option<String>,
+    },
     /// The input was fine but a run failed.
     Run(String),
 }
@@ -27,6 +32,20 @@ impl Error {
         Error::Input {
             label: label.to_string(),
             message: message.into(),
+            key: None,
+        }
+    }
+
+    /// A failure of designing or running `scenarios`: a design failure names its structure as
+    /// `structure[i]` (the server's key for it too).
+    fn of_design(label: &str, f: Failure, scenarios: &[Scenario]) -> Self {
+        match f {
+            Failure::Input(m) => Error::Input {
+                label: label.to_string(),
+                key: structure_key(&m, scenarios),
+                message: m,
+            },
+            Failure::Run(m) => Error::Run(m),
         }
     }
 
@@ -51,8 +70,12 @@ impl Error {
         let made = (|| -> PyResult<Bound<'_, PyAny>> {
             let m = py.import("stiction._errors")?;
             match self {
-                Error::Input { label, message } => {
-                    let key = message::key_of(&label, &message);
+                Error::Input {
+                    label,
+                    message,
+                    key,
+                } => {
+                    let key = key.or_else(|| message::key_of(&label, &message));
                     let constraint = constraint_of(&label, key.as_deref(), &message);
                     m.getattr("InputError")?
                         .call1((message.as_str(), key, constraint))
@@ -65,6 +88,14 @@ impl Error {
             Err(e) => e,
         }
     }
+}
+
+/// `structure[i]` for a design failure, by the structure's place in the first scenario that has
+/// it (the server's rule).
+fn structure_key(m: &str, scenarios: &[Scenario]) -> Option<String> {
+    scenarios
+        .iter()
+        .find_map(|sc| message::structure_key(m, sc.structures.iter().map(|s| s.name.as_str())))
 }
 
 /// The message without the file's name and the key: what the key must be and what it got
@@ -283,14 +314,19 @@ impl PyScenario {
     fn design_json(&self, py: Python<'_>) -> PyResult<String> {
         py.detach(|| {
             let sc = &self.sc;
-            let rows = (0..sc.structures.len())
+            let rows: Vec<Result<serde_json::Value>> = (0..sc.structures.len())
                 .into_par_iter()
                 .map(|i| {
                     sc.prepare(i)
                         .map(|d| export::design_json(&sc.structures[i].name, &d, &sc.units))
-                        .map_err(|e| Error::input(&self.label, format!("{}: {e}", self.label)))
+                        .map_err(|e| {
+                            let f = Failure::Input(format!("{}: {e}", self.label));
+                            Error::of_design(&self.label, f, std::slice::from_ref(sc))
+                        })
                 })
-                .collect::<Result<Vec<_>>>()?;
+                .collect();
+            // The first error in structure order, whichever thread finished first.
+            let rows = rows.into_iter().collect::<Result<Vec<_>>>()?;
             json_text(&serde_json::json!({
                 "scenario": sc.name,
                 "mode": export::mode_name(sc),
@@ -310,7 +346,7 @@ impl PyScenario {
         let results = py
             .detach(|| {
                 let mut r = stiction_workbench::run_all(vec![self.sc.clone()])
-                    .map_err(|f| Error::of_failure(&label, f))?;
+                    .map_err(|f| Error::of_design(&label, f, std::slice::from_ref(&self.sc)))?;
                 let sr = r.pop().ok_or_else(|| Error::Run("no result".into()))?;
                 sr.structures
                     .into_iter()
@@ -391,8 +427,8 @@ fn compare(py: Python<'_>, scenarios: Vec<PyRef<'_, PyScenario>>) -> PyResult<St
         .map(|s| s.label.clone())
         .unwrap_or_default();
     py.detach(|| {
-        let prepared =
-            stiction_workbench::prepare(scs).map_err(|f| Error::of_failure(&label, f))?;
+        let prepared = stiction_workbench::prepare(scs.clone())
+            .map_err(|f| Error::of_design(&label, f, &scs))?;
         let finish = |_: &Scenario, r: stiction_workbench::StructureResult| {
             Ok(stiction_workbench::StructureResult {
                 run: stiction_workbench::Run {

@@ -12,7 +12,7 @@ import pytest
 import stiction
 from stiction import InputError, Scenario
 
-from conftest import read_csv_exact
+from conftest import SMALL, read_csv_exact
 
 
 def test_builtin_names_are_the_shipped_files(root):
@@ -144,6 +144,25 @@ def test_errors_carry_the_key_and_the_constraint(root, edit, key):
     assert e.value.key == key
     assert e.value.message.startswith("my.toml")
     assert e.value.constraint and "my.toml" not in e.value.constraint
+
+
+def test_an_impossible_design_names_the_structure_by_its_place(cli, tmp_path):
+    # B's te = 10 s cannot be designed: the command line refuses it with exit 2, and the
+    # package's error names the structure by its place, as the server does.
+    src = SMALL.replace(
+        'name = "C"\nkind = "disturbance-observer"',
+        'name = "B"\nkind = "acceleration-feedback"\nestimator = "ideal"\nte = 10',
+    )
+    f = tmp_path / "b.toml"
+    f.write_text(src)
+    p = cli("design", f, check=False)
+    assert p.returncode == 2
+    sc = Scenario.load(f)
+    for call in (sc.design, sc.simulate, lambda: stiction.compare([sc])):
+        with pytest.raises(InputError) as e:
+            call()
+        assert e.value.key == "structure[2].te", e.value.message
+        assert "`te` = 10" in e.value.message
 
 
 def test_json_scenarios_and_syntax_errors():

@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use stiction_sim::Trace;
 use stiction_workbench::{
-    Failure, Format, Run, Scenario, StructureResult, export, input, prepare, run_prepared, slug,
-    study,
+    Failure, Format, Run, Scenario, StructureResult, export, input, message, prepare, run_prepared,
+    slug, study,
 };
 use tokio::sync::Semaphore;
 
@@ -276,22 +276,12 @@ fn failure(f: Failure, sc: &[Scenario], deadline: Deadline) -> ApiError {
     }
 }
 
-/// `structure[i]` for a message naming `structure "NAME"` (a design error), by its place, with
-/// the key the message names after it in backquotes (`te`).
+/// `structure[i]` for a message naming `structure "NAME"` (a design error), by its place in the
+/// first scenario that has it ([`message::structure_key`]).
 fn structure_key(m: &str, scenarios: &[Scenario]) -> Option<String> {
-    let rest = m.split("structure \"").nth(1)?;
-    let name = rest.split('"').next()?;
-    let i = scenarios
+    scenarios
         .iter()
-        .find_map(|sc| sc.structures.iter().position(|s| s.name == name))?;
-    let key = rest
-        .split('`')
-        .nth(1)
-        .filter(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
-    Some(match key {
-        Some(k) => format!("structure[{}].{k}", i + 1),
-        None => format!("structure[{}]", i + 1),
-    })
+        .find_map(|sc| message::structure_key(m, sc.structures.iter().map(|s| s.name.as_str())))
 }
 
 // ---------------------------------------------------------------------------------------------

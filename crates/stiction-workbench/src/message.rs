@@ -55,6 +55,27 @@ pub fn key_of(label: &str, message: &str) -> Option<String> {
         .map(str::to_string)
 }
 
+/// The key of a design failure (`structure "NAME": ...`), by the structure's place among
+/// `names` (the scenario's structures in file order): `structure[i]` (1-based), with the key the
+/// message names after it in backquotes (`` `te` = 10 `` gives `structure[i].te`). `None` when
+/// the message names no structure of `names`.
+pub fn structure_key<'a>(
+    message: &str,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Option<String> {
+    let rest = message.split("structure \"").nth(1)?;
+    let name = rest.split('"').next()?;
+    let i = names.into_iter().position(|n| n == name)?;
+    let key = rest
+        .split('`')
+        .nth(1)
+        .filter(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+    Some(match key {
+        Some(k) => format!("structure[{}].{k}", i + 1),
+        None => format!("structure[{}]", i + 1),
+    })
+}
+
 /// The top-level keys and tables of a scenario, a drive model and an experiment file: a
 /// message's first word is a key when it starts with one of them.
 const TOP_KEYS: [&str; 16] = [
@@ -87,6 +108,17 @@ pub fn is_key(s: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_design_failure_names_the_structure_by_its_place() {
+        let names = ["A", "B/ideal", "C"];
+        let m = "x.toml: scenario \"s\": structure \"B/ideal\": design impossible: `te` = 10 s";
+        assert_eq!(structure_key(m, names).as_deref(), Some("structure[2].te"));
+        let m = "scenario \"s\": structure \"C\": the exact loop is unstable";
+        assert_eq!(structure_key(m, names).as_deref(), Some("structure[3]"));
+        assert_eq!(structure_key("structure \"D\": unstable", names), None);
+        assert_eq!(structure_key("drive.tm must be > 0", names), None);
+    }
 
     #[test]
     fn numbers_in_messages_are_compact() {
