@@ -42,7 +42,7 @@ impl Error {
         match f {
             Failure::Input(m) => Error::Input {
                 label: label.to_string(),
-                key: structure_key(&m, scenarios),
+                key: message::structure_key(&m, scenarios),
                 message: m,
             },
             Failure::Run(m) => Error::Run(m),
@@ -88,14 +88,6 @@ impl Error {
             Err(e) => e,
         }
     }
-}
-
-/// `structure[i]` for a design failure, by the structure's place in the first scenario that has
-/// it (the server's rule).
-fn structure_key(m: &str, scenarios: &[Scenario]) -> Option<String> {
-    scenarios
-        .iter()
-        .find_map(|sc| message::structure_key(m, sc.structures.iter().map(|s| s.name.as_str())))
 }
 
 /// The message without the file's name and the key: what the key must be and what it got

@@ -268,20 +268,12 @@ fn check_samples(scenarios: &[Scenario], limits: &Limits) -> Result<(), ApiError
 fn failure(f: Failure, sc: &[Scenario], deadline: Deadline) -> ApiError {
     match f {
         Failure::Input(m) => ApiError::Invalid {
-            key: structure_key(&m, sc).or_else(|| intake::key_of(&m)),
+            key: message::structure_key(&m, sc).or_else(|| intake::key_of(&m)),
             message: m,
         },
         Failure::Run(_) if deadline.passed() => deadline.error(),
         Failure::Run(m) => ApiError::RunFailed { message: m },
     }
-}
-
-/// `structure[i]` for a message naming `structure "NAME"` (a design error), by its place in the
-/// first scenario that has it ([`message::structure_key`]).
-fn structure_key(m: &str, scenarios: &[Scenario]) -> Option<String> {
-    scenarios
-        .iter()
-        .find_map(|sc| message::structure_key(m, sc.structures.iter().map(|s| s.name.as_str())))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -113,14 +113,28 @@ impl Memory {
     /// [`Memory::analysed`] for every structure of `sc`, in parallel, the designs that took
     /// longest last time given out first; in structure order.
     pub fn analysed_all(&self, sc: &Scenario) -> Vec<Arc<Designed>> {
-        let n = sc.structures.len();
-        let keys: Vec<String> = (0..n).map(|i| design_key(sc, i, false)).collect();
-        let expected: Vec<f64> = (0..n)
-            .map(|i| self.expected(sc, i, &keys[i], true))
+        let keys: Vec<String> = (0..sc.structures.len())
+            .map(|i| design_key(sc, i, false))
             .collect();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+        let order = self.longest_first(sc, &keys, &|_| true);
         in_order(&order, &|i| self.designed(sc, i, false, &keys[i]))
+    }
+
+    /// The structures of `sc` ordered by their expected time, longest first (`keys`: their
+    /// design keys, `remembered(i)`: whether structure `i`'s run needs no work); a stable sort
+    /// keeps the structure order among equals.
+    fn longest_first(
+        &self,
+        sc: &Scenario,
+        keys: &[String],
+        remembered: &dyn Fn(usize) -> bool,
+    ) -> Vec<usize> {
+        let expected: Vec<f64> = (0..keys.len())
+            .map(|i| self.expected(sc, i, &keys[i], remembered(i)))
+            .collect();
+        let mut order: Vec<usize> = (0..keys.len()).collect();
+        order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+        order
     }
 
     fn designed(&self, sc: &Scenario, i: usize, for_run: bool, key: &str) -> Arc<Designed> {
@@ -259,12 +273,7 @@ pub fn per_structure<T: Send>(
     type Done<T> = (Arc<Designed>, Option<Result<T, ScenarioError>>);
     let n = sc.structures.len();
     let keys: Vec<String> = (0..n).map(|i| design_key(sc, i, true)).collect();
-    let expected: Vec<f64> = (0..n)
-        .map(|i| memory.expected(sc, i, &keys[i], remembered(i)))
-        .collect();
-    let mut order: Vec<usize> = (0..n).collect();
-    // Longest first; a stable sort keeps the structure order among equals.
-    order.sort_by(|&a, &b| expected[b].total_cmp(&expected[a]));
+    let order = memory.longest_first(sc, &keys, remembered);
     let done: Vec<Done<T>> = in_order(&order, &|i| {
         let d = memory.design(sc, i, &keys[i]);
         let r = match d.as_ref() {

@@ -8,7 +8,7 @@
 //! * `run_1s_stribeck_low_speed` and `run_1s_stribeck_low_speed_tei_1e-6`: the low-speed scenario
 //!   (speed mode, constant `wR = 0.001` about `wS`, T = 2 ms, Table I speed-loop gains of the
 //!   plant's own `TS = T + Tei`): stick-slip, once with the default `Tei = 0.5 ms` and once with
-//!   `Tei = 1 us` (stiff slip: RODAS4 instead of DOP853 in the slip phases).
+//!   `Tei = 1 us` (stiff slip: the current loop exact, Dormand-Prince 5(4) on the mechanics).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

@@ -149,8 +149,8 @@ pub enum SimError {
 pub enum WorkKind {
     /// Dormand-Prince 8(5,3) steps of slip phases (accepted or rejected).
     Slip,
-    /// Slip steps with the current loop taken exactly (Dormand-Prince 8(5,3) or RODAS4 on
-    /// the mechanics).
+    /// Slip steps with the current loop taken exactly (Dormand-Prince 5(4) or RODAS4 on the
+    /// mechanics).
     StiffSlip,
     /// RODAS4 steps of LuGre (dynamic friction).
     Dynamic,

@@ -149,12 +149,27 @@ enum SlipStep {
     SplitImplicit,
 }
 
+impl SlipStep {
+    /// The step controller's factor `0.9 err^(-1/q)` in `[0.2, 5]`, `q` the order of the method's
+    /// error estimate in `h`: 8 for DOP853 and 4 for RODAS4 by square roots, 5 for Dormand-Prince
+    /// 5(4) by `powf` unless the clamp decides (`(0.9/5)^5 = 1.9e-4`).
+    #[inline]
+    fn step_factor(self, err: f64) -> f64 {
+        match self {
+            SlipStep::Explicit => (0.9 / err.sqrt().sqrt().sqrt()).clamp(0.2, 5.0),
+            SlipStep::SplitExplicit if err < 1.9e-4 => 5.0,
+            SlipStep::SplitExplicit => (0.9 * err.powf(-0.2)).clamp(0.2, 5.0),
+            SlipStep::SplitImplicit => (0.9 / err.sqrt().sqrt()).clamp(0.2, 5.0),
+        }
+    }
+}
+
 /// The limit of [`SlipIntegrator::Auto`]: a rate (`1/Tei` or `|d mf/dw|/TM`) times the interval `T`
 /// above this makes a slip step stiff. Dormand-Prince 8(5,3) on `(m1, w, a)` (real stability
 /// boundary `h rate = 6.4`) would then need more than `T rate / 6.4 = 1.6` steps per interval for
-/// stability alone, and many more for accuracy once the rate's mode is excited. The project's drives have
-/// `T/Tei = 2` or `4` and a default Stribeck curve `T max|d mf/dw| / TM = 0.26` or `0.51`: they
-/// keep the explicit path.
+/// stability alone, and many more for accuracy once the rate's mode is excited. The project's
+/// drives have `T/Tei = 2` or `4` and a default Stribeck curve `T max|d mf/dw| / TM = 0.26` or
+/// `0.51`: they keep the explicit path.
 pub const STIFF_SLIP_RATIO: f64 = 10.0;
 
 /// How often (in work units, see [`Hybrid::work`]) a set deadline is compared with the clock.
@@ -895,20 +910,12 @@ impl<'p, F: Friction> Hybrid<'p, F> {
                     }
                     continue;
                 }
-                let fac = if method == SlipStep::SplitImplicit {
-                    // RODAS4: 0.9 err^(-1/4), no growth right after a rejection
-                    let fac = (0.9 / err.sqrt().sqrt()).clamp(0.2, 5.0);
-                    if err <= 1.0 && rejected_last {
-                        fac.min(1.0)
-                    } else {
-                        fac
-                    }
-                } else if method == SlipStep::SplitExplicit {
-                    // DOPRI5: 0.9 err^(-1/5)
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                let fac = method.step_factor(err);
+                // RODAS4: no growth right after a rejection
+                let fac = if method == SlipStep::SplitImplicit && err <= 1.0 && rejected_last {
+                    fac.min(1.0)
                 } else {
-                    // DOP853: 0.9 err^(-1/8), three square roots instead of a powf
-                    (0.9 / err.sqrt().sqrt().sqrt()).clamp(0.2, 5.0)
+                    fac
                 };
                 if err > 1.0 {
                     self.h = h * fac.min(0.9);

@@ -55,11 +55,18 @@ pub fn key_of(label: &str, message: &str) -> Option<String> {
         .map(str::to_string)
 }
 
-/// The key of a design failure (`structure "NAME": ...`), by the structure's place among
-/// `names` (the scenario's structures in file order): `structure[i]` (1-based), with the key the
-/// message names after it in backquotes (`` `te` = 10 `` gives `structure[i].te`). `None` when
-/// the message names no structure of `names`.
-pub fn structure_key<'a>(
+/// The key of a design failure (`structure "NAME": ...`), by the structure's place in the first
+/// of `scenarios` that has it: `structure[i]` (1-based), with the key the message names after it
+/// in backquotes (`` `te` = 10 `` gives `structure[i].te`). `None` when the message names no
+/// structure of theirs. The server's and the Python package's key of such a failure.
+pub fn structure_key(message: &str, scenarios: &[crate::Scenario]) -> Option<String> {
+    scenarios
+        .iter()
+        .find_map(|sc| structure_key_among(message, sc.structures.iter().map(|s| s.name.as_str())))
+}
+
+/// [`structure_key`] among one scenario's structure names, in file order.
+fn structure_key_among<'a>(
     message: &str,
     names: impl IntoIterator<Item = &'a str>,
 ) -> Option<String> {
@@ -113,11 +120,20 @@ mod tests {
     fn a_design_failure_names_the_structure_by_its_place() {
         let names = ["A", "B/ideal", "C"];
         let m = "x.toml: scenario \"s\": structure \"B/ideal\": design impossible: `te` = 10 s";
-        assert_eq!(structure_key(m, names).as_deref(), Some("structure[2].te"));
+        assert_eq!(
+            structure_key_among(m, names).as_deref(),
+            Some("structure[2].te")
+        );
         let m = "scenario \"s\": structure \"C\": the exact loop is unstable";
-        assert_eq!(structure_key(m, names).as_deref(), Some("structure[3]"));
-        assert_eq!(structure_key("structure \"D\": unstable", names), None);
-        assert_eq!(structure_key("drive.tm must be > 0", names), None);
+        assert_eq!(
+            structure_key_among(m, names).as_deref(),
+            Some("structure[3]")
+        );
+        assert_eq!(
+            structure_key_among("structure \"D\": unstable", names),
+            None
+        );
+        assert_eq!(structure_key_among("drive.tm must be > 0", names), None);
     }
 
     #[test]
