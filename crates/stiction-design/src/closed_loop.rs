@@ -8,7 +8,13 @@ use nalgebra::{Complex, DMatrix, DVector};
 use stiction_control::{Cascade, CascadeInput, CascadeState};
 
 use crate::error::DesignError;
-use crate::linalg::{discrete_damping, discrete_lyapunov, eigenvalues_of};
+use crate::linalg::{
+    balanced, certainly_unstable, discrete_damping, discrete_lyapunov, eigenvalues_of,
+    eigenvalues_of_balanced,
+};
+
+/// The matrix named in the errors of the poles.
+const POLES_OF: &str = "the closed-loop matrix A";
 use crate::optimum::LoopMode;
 use crate::plant::Drive;
 
@@ -303,7 +309,7 @@ impl ClosedLoop {
 
     /// Poles (eigenvalues of `A`) by balanced real Schur, sorted by decreasing `|z|`.
     pub fn poles(&self) -> Result<Vec<Complex<f64>>, DesignError> {
-        eigenvalues_of("the closed-loop matrix A", &self.a)
+        eigenvalues_of(POLES_OF, &self.a)
     }
 
     /// Simulates `n` samples from `x0` with the input sequence `u(k)`; returns the outputs `y[k]`.
@@ -471,8 +477,23 @@ pub struct LoopCheck {
 impl LoopCheck {
     /// Evaluates the poles of `lp`.
     pub fn of(lp: &ClosedLoop, min_damping: f64) -> Result<Self, DesignError> {
-        let poles = lp.poles()?;
-        let t = lp.sample_time;
+        Ok(Self::of_poles(lp.poles()?, lp.sample_time, min_damping))
+    }
+
+    /// [`LoopCheck::of`], or `None` when the loop is proven unstable without its poles
+    /// ([`certainly_unstable`]): refused either way, at a fraction of the cost of a real Schur
+    /// form. The check, when there is one, is [`LoopCheck::of`]'s bit for bit.
+    pub fn unless_unstable(lp: &ClosedLoop, min_damping: f64) -> Result<Option<Self>, DesignError> {
+        let b = balanced(POLES_OF, &lp.a)?;
+        if certainly_unstable(&b) {
+            return Ok(None);
+        }
+        let poles = eigenvalues_of_balanced(b)?;
+        Ok(Some(Self::of_poles(poles, lp.sample_time, min_damping)))
+    }
+
+    /// The check of the poles `poles` (sorted by decreasing `|z|`) of a loop sampled at `t`.
+    fn of_poles(poles: Vec<Complex<f64>>, t: f64, min_damping: f64) -> Self {
         let max_pole_magnitude = poles.first().map_or(0.0, |p| p.norm());
         let dominant_damping = poles.first().map_or(1.0, |p| discrete_damping(*p, t));
         let mut least_damping = 1.0;
@@ -489,7 +510,7 @@ impl LoopCheck {
         let dominant_pair = poles.iter().copied().find(|p| p.im > 0.0);
         let dominant_pair_damping = dominant_pair.map(|p| discrete_damping(p, t));
         let accepted = max_pole_magnitude < 1.0 && least_damping >= min_damping;
-        Ok(Self {
+        Self {
             poles,
             max_pole_magnitude,
             dominant_damping,
@@ -499,7 +520,7 @@ impl LoopCheck {
             least_damped_magnitude,
             min_damping,
             accepted,
-        })
+        }
     }
 
     /// `Ok` when accepted, else the error saying why.

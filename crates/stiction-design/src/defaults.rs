@@ -18,6 +18,8 @@
 //! measurement: [`torque_noise_budget`]). Without position noise it never binds. Candidates
 //! that pass the damping rule but not the budget end in [`DesignError::NoiseBudget`].
 
+use std::cell::Cell;
+
 use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
 use crate::error::{DefaultSearch, DesignError};
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
@@ -110,6 +112,8 @@ struct Judge<'a> {
     /// The best least damping of a stable candidate loop so far.
     best_damping: Option<f64>,
     loops: Loops,
+    /// Counts the candidates refused by a proof of instability; `None`: no proofs tried.
+    proofs: Option<&'a Cell<usize>>,
 }
 
 impl<'a> Judge<'a> {
@@ -118,6 +122,7 @@ impl<'a> Judge<'a> {
         optimum: &'a DampingOptimum,
         damping: f64,
         limit: Option<Limit>,
+        proofs: Option<&'a Cell<usize>>,
     ) -> Self {
         Self {
             req,
@@ -128,6 +133,7 @@ impl<'a> Judge<'a> {
             over_budget: false,
             best_damping: None,
             loops: Loops::default(),
+            proofs,
         }
     }
 
@@ -146,7 +152,18 @@ impl<'a> Judge<'a> {
             Err(e) => return Err(e),
         };
         let lp = self.loops.build(req, req.structure, &tuning, filters)?;
-        let check = LoopCheck::of(&lp, self.damping)?;
+        let check = match self.proofs {
+            // Most candidates a search refuses are unstable: a proof of that is cheaper than the
+            // poles (and a proven-unstable loop adds nothing to `best_damping`).
+            Some(proofs) => match LoopCheck::unless_unstable(&lp, self.damping)? {
+                Some(check) => check,
+                None => {
+                    proofs.set(proofs.get() + 1);
+                    return Ok(None);
+                }
+            },
+            None => LoopCheck::of(&lp, self.damping)?,
+        };
         if check.max_pole_magnitude < 1.0 {
             self.best_damping = Some(
                 self.best_damping
@@ -375,6 +392,10 @@ struct Search<'a> {
     explicit: bool,
     fixed_free: Option<FreeParameter>,
     filter: Option<f64>,
+    /// Whether candidates are first tried for a proof of instability ([`LoopCheck::unless_unstable`];
+    /// always, but for the test that the proofs change no choice), and how many were so refused.
+    prove_unstable: bool,
+    proofs: Cell<usize>,
 }
 
 /// Resolves the filter constant and the free parameter of B (`free` is `FreeParameter::None` for
@@ -434,11 +455,14 @@ impl<'a> Search<'a> {
             explicit,
             fixed_free,
             filter: given_filter(req),
+            prove_unstable: true,
+            proofs: Cell::new(0),
         })
     }
 
-    fn judge(&self) -> Judge<'a> {
-        Judge::new(self.req, self.optimum, self.damping, self.limit)
+    fn judge(&self) -> Judge<'_> {
+        let proofs = self.prove_unstable.then_some(&self.proofs);
+        Judge::new(self.req, self.optimum, self.damping, self.limit, proofs)
     }
 
     fn n_max(&self) -> usize {
@@ -689,7 +713,8 @@ mod tests {
     }
 
     /// The early-stopping searches choose what the scan of the whole grid chooses, and decline
-    /// (so that the scan decides and words the error) wherever the scan finds nothing.
+    /// (so that the scan decides and words the error) wherever the scan finds nothing; with or
+    /// without the proofs of instability.
     #[test]
     fn fast_searches_choose_what_the_whole_grid_scan_chooses() {
         let b = |e| Structure::AccelerationFeedback(e);
@@ -701,7 +726,7 @@ mod tests {
             b(EstimatorKind::Observer),
         ];
         let mut rng = SplitMix(7);
-        let (mut decided, mut declined) = (0, 0);
+        let (mut decided, mut declined, mut proofs) = (0, 0, 0);
         for case in 0..240 {
             let t = rng.log(2.5e-4, 4e-3);
             let drive = Drive {
@@ -735,7 +760,19 @@ mod tests {
                 continue;
             };
             let exhaustive = search.exhaustive();
-            match (search.fast(), exhaustive) {
+            let fast = search.fast();
+            // The proofs of instability change nothing: the same choices (or errors) without.
+            proofs += search.proofs.get();
+            let mut plain = Search::new(&req, &optimum, min_damping).expect("the same search");
+            plain.prove_unstable = false;
+            assert_eq!(plain.fast(), fast, "case {case}: {req:?}");
+            assert_eq!(
+                format!("{:?}", plain.exhaustive()),
+                format!("{exhaustive:?}"),
+                "case {case}: {req:?}"
+            );
+            assert_eq!(plain.proofs.get(), 0);
+            match (fast, exhaustive) {
                 (Some(fast), Ok(all)) => {
                     assert_eq!(fast, all, "case {case}: {req:?}");
                     decided += 1;
@@ -747,8 +784,8 @@ mod tests {
             }
         }
         assert!(
-            decided > 150 && declined > 10,
-            "{decided} decided, {declined} declined"
+            decided > 150 && declined > 10 && proofs > 10_000,
+            "{decided} decided, {declined} declined, {proofs} candidates proven unstable"
         );
     }
 }

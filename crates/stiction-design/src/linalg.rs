@@ -111,9 +111,29 @@ pub fn eigenvalues_of(
     if m.nrows() == 0 {
         return Ok(Vec::new());
     }
+    eigenvalues_of_balanced(balanced(what, m)?)
+}
+
+/// `m` checked ([`require_finite_norms`]) and balanced: the matrix whose real Schur form
+/// [`eigenvalues_of`] takes.
+pub fn balanced(what: &'static str, m: &DMatrix<f64>) -> Result<DMatrix<f64>, DesignError> {
+    if m.nrows() != m.ncols() {
+        return Err(DesignError::Numerical("eigenvalues of a non-square matrix"));
+    }
     require_finite_norms(what, m)?;
     let mut b = m.clone();
     balance(what, &mut b)?;
+    Ok(b)
+}
+
+/// [`eigenvalues_of`] from the [`balanced`] matrix `b` (the same values, bit for bit).
+pub fn eigenvalues_of_balanced(b: DMatrix<f64>) -> Result<Vec<Complex<f64>>, DesignError> {
+    if b.nrows() != b.ncols() {
+        return Err(DesignError::Numerical("eigenvalues of a non-square matrix"));
+    }
+    if b.nrows() == 0 {
+        return Ok(Vec::new());
+    }
     let schur = nalgebra::linalg::Schur::try_new(b, 1e-15, MAX_SCHUR_ITERATIONS).ok_or(
         DesignError::IterationLimit {
             routine: "real Schur (QR) iteration",
@@ -123,6 +143,54 @@ pub fn eigenvalues_of(
     let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
     Ok(ev)
+}
+
+/// Squarings of [`certainly_unstable`]: powers up to `A^(2^MAX_CERTIFICATE_SQUARINGS)`.
+pub const MAX_CERTIFICATE_SQUARINGS: usize = 10;
+
+/// Whether the spectral radius of `b` is proven above 1, from the traces of its powers
+/// `P = b^k`, `k = 2, 4, 8, ...`: `|tr b^k| <= n rho^k`, so `|tr P| > n` means `rho > 1`. The
+/// powers are computed by squaring, with a bound `E` of the rounding error of each (Frobenius
+/// norm, `|fl(P P) - P P| <= g |P| |P|`, `g = n u/(1 - n u)`, and `E' = 2 |P| E + E^2 + g |P|^2`);
+/// the proof counts only where `|tr P| - sqrt(n) E - g sum |P_ii| > n`. `false` is no statement:
+/// the search stops when `|P| + E < 1` (then `rho < 1`), when `|P|` grows too large to square,
+/// or after [`MAX_CERTIFICATE_SQUARINGS`].
+///
+/// `b` should be balanced ([`balanced`]): the bound grows with the norms of the powers, which the
+/// balancing keeps close to `rho^k`. A few matrix products cost a fraction of a real Schur form, and
+/// most candidates a default search refuses are unstable.
+pub fn certainly_unstable(b: &DMatrix<f64>) -> bool {
+    let n = b.nrows();
+    if n == 0 || n != b.ncols() {
+        return false;
+    }
+    let nf = n as f64;
+    let u = f64::EPSILON / 2.0;
+    let g = nf * u / (1.0 - nf * u);
+    let mut p = b.clone();
+    let mut q = DMatrix::<f64>::zeros(n, n);
+    let mut err = 0.0f64;
+    for _ in 0..MAX_CERTIFICATE_SQUARINGS {
+        let norm = p.norm();
+        if !(norm.is_finite() && err.is_finite()) || norm > 1e100 {
+            return false;
+        }
+        if norm + err < 1.0 {
+            return false;
+        }
+        p.mul_to(&p, &mut q);
+        err = 2.0 * norm * err + err * err + g * norm * norm;
+        std::mem::swap(&mut p, &mut q);
+        let (trace, abs_trace) = (0..n).fold((0.0, 0.0), |(t, a), i| {
+            let d = p[(i, i)];
+            (t + d, a + d.abs())
+        });
+        let lower = trace.abs() - nf.sqrt() * err - g * abs_trace;
+        if lower > nf {
+            return true;
+        }
+    }
+    false
 }
 
 /// Roots of `sum_i c[i] s^i` (ascending coefficients, leading one non-zero) as the eigenvalues of

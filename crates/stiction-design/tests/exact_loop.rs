@@ -7,7 +7,7 @@ use stiction_design::closed_loop::{
     INPUT_LOAD, INPUT_NOISE, OUTPUT_MEASURED_SPEED, OUTPUT_POSITION, OUTPUT_SPEED,
     OUTPUT_TORQUE_REF,
 };
-use stiction_design::linalg::eigenvalues;
+use stiction_design::linalg::{balanced, certainly_unstable, eigenvalues};
 use stiction_design::*;
 
 fn request(mode: LoopMode, s: Structure) -> DesignRequest {
@@ -671,4 +671,98 @@ fn roots_refuses_degenerate_polynomials_and_solves_a_known_one() {
             "{z}"
         );
     }
+}
+
+/// A xorshift generator for the matrix tests (deterministic, no dependency).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// `V D V^-1` for `V = I + spread R` (`R` random, row `i` scaled by `10^(skew (i - 3))`: an
+/// unbalanced, non-normal matrix) and the block diagonal `D` of the real poles `real` and a pair
+/// `r exp(+-j theta)`.
+fn with_poles(
+    rng: &mut Rng,
+    real: &[f64],
+    pair: (f64, f64),
+    spread: f64,
+    skew: f64,
+) -> DMatrix<f64> {
+    let n = real.len() + 2;
+    let mut d = DMatrix::<f64>::zeros(n, n);
+    for (i, &p) in real.iter().enumerate() {
+        d[(i, i)] = p;
+    }
+    let ((r, th), i) = (pair, real.len());
+    d[(i, i)] = r * th.cos();
+    d[(i + 1, i + 1)] = r * th.cos();
+    d[(i, i + 1)] = r * th.sin();
+    d[(i + 1, i)] = -r * th.sin();
+    let v = DMatrix::<f64>::from_fn(n, n, |i, j| {
+        let e = if i == j { 1.0 } else { 0.0 };
+        (e + spread * rng.next()) * 10f64.powf(skew * (i as f64 - 3.0))
+    });
+    let vi = v.clone().try_inverse().expect("an invertible V");
+    v * d * vi
+}
+
+#[test]
+fn instability_proof_never_refuses_a_stable_matrix_and_finds_clear_instability() {
+    // The proof of instability of the default searches (traces of powers with a rounding bound)
+    // against the real Schur form. Never `true` where Schur finds every pole inside the unit
+    // circle, on dense random matrices and on non-normal, unbalanced ones with a pole near it.
+    let mut rng = Rng(0x5eed_1234_abcd_ef01);
+    let mut proven = 0;
+    for case in 0..3000 {
+        let n = 3 + case % 8;
+        let m = if case % 2 == 0 {
+            let s = 0.3 + 0.9 * (rng.next() + 1.0) / 2.0;
+            DMatrix::<f64>::from_fn(n, n, |_, _| rng.next() * s)
+        } else {
+            let rest: Vec<f64> = (0..n - 2).map(|_| 0.9 * rng.next()).collect();
+            let pair = (1.0 + 0.02 * rng.next(), 1.5 * (rng.next() + 1.0));
+            with_poles(&mut rng, &rest, pair, 2.0, 1.0)
+        };
+        let rho = eigenvalues(&m).expect("poles")[0].norm();
+        if certainly_unstable(&balanced("test", &m).expect("a finite matrix")) {
+            proven += 1;
+            assert!(rho > 1.0, "case {case}: proven unstable, but rho = {rho}");
+        }
+    }
+    assert!(proven > 1000, "only {proven} of 3000 proven");
+    // Always `true` for a pole 0.5 % or more outside the unit circle when the eigenvectors are
+    // moderately conditioned (the loops of the searches: every unstable candidate of the built-in
+    // scenarios' searches is proven, see the search's own test).
+    for case in 0..1000 {
+        let n = 3 + case % 8;
+        let rest: Vec<f64> = (0..n - 2).map(|_| 0.9 * rng.next()).collect();
+        let r = 1.005 + 0.015 * (rng.next() + 1.0) / 2.0;
+        let m = if case % 2 == 0 {
+            let th = 1.5 * (rng.next() + 1.0);
+            with_poles(&mut rng, &rest, (r, th), 0.2, 0.5)
+        } else {
+            let sign = rng.next().signum();
+            let real = [&rest[..], &[r * sign]].concat();
+            with_poles(&mut rng, &real[1..], (0.5, 0.7), 0.2, 0.5)
+        };
+        let rho = eigenvalues(&m).expect("poles")[0].norm();
+        assert!(rho > 1.004, "case {case}: rho = {rho}");
+        let b = balanced("test", &m).expect("a finite matrix");
+        assert!(
+            certainly_unstable(&b),
+            "case {case}: rho = {rho} not proven"
+        );
+    }
+    // On the unit circle exactly (a rotation) and just inside: never proven.
+    let rot = |th: f64| DMatrix::from_row_slice(2, 2, &[th.cos(), -th.sin(), th.sin(), th.cos()]);
+    assert!(!certainly_unstable(&rot(0.3)));
+    assert!(!certainly_unstable(&(rot(0.3) * 0.999)));
+    assert!(certainly_unstable(&(rot(0.3) * 1.01)));
 }
