@@ -97,19 +97,27 @@ pub fn continuous_step(
             largest: e.iter().fold(0.0, |a, v| a.max(v.abs())),
         });
     }
-    let phi = e.view((0, 0), (order, order)).into_owned();
-    let gam = e.view((0, order), (order, 1)).into_owned();
-    let mut x = DVector::<f64>::zeros(order);
-    let mut next = DVector::<f64>::zeros(order);
+    // phi row-major, so that each new state is one contiguous dot product.
+    let phi: Vec<f64> = (0..order * order)
+        .map(|k| e[(k / order, k % order)])
+        .collect();
+    let gam: Vec<f64> = (0..order).map(|i| e[(i, order)]).collect();
+    let mut x = vec![0.0; order];
+    let mut next = vec![0.0; order];
     let mut time = Vec::with_capacity(n);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         time.push(k as f64 * h);
         // y = x1 / lead (the normalized A has constant term b0 = 1)
         out.push(x[0] / lead);
-        // x <- phi x + gam in place (no vector allocated per step)
-        next.gemv(1.0, &phi, &x, 0.0);
-        next += &gam;
+        // x <- phi x + gam, summed over the columns in order (as a column-wise gemv does)
+        for ((ni, row), g) in next.iter_mut().zip(phi.chunks_exact(order)).zip(&gam) {
+            let mut acc = row[0] * x[0];
+            for (a, xj) in row.iter().zip(&x).skip(1) {
+                acc += a * xj;
+            }
+            *ni = acc + g;
+        }
         std::mem::swap(&mut x, &mut next);
     }
     Ok(StepResponse::from_samples(time, out, Vec::new(), 1.0))
@@ -246,10 +254,11 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
         .map(|i| omega_min * (nyq * 0.999 / omega_min).powf(i as f64 / (m - 1) as f64))
         .collect();
     let mut compliance = Vec::with_capacity(m);
+    let mut sweep = FrequencySweep::new(&lp, INPUT_LOAD)?;
     let position_stiffness = match mode {
         LoopMode::Position => {
             for &w in &omega {
-                compliance.push(lp.frequency_response(INPUT_LOAD, out_idx, w)?.norm());
+                compliance.push(sweep.output_and_position_response(out_idx, w)?.0.norm());
             }
             None
         }
@@ -258,7 +267,7 @@ pub fn analyze_with(design: &Design, opt: &AnalysisOptions) -> Result<Analysis, 
             // frequency of the speed's, as when the two were computed one after the other.
             let mut position = Vec::with_capacity(m);
             for &w in &omega {
-                let (g, p) = lp.output_and_position_response(INPUT_LOAD, out_idx, w)?;
+                let (g, p) = sweep.output_and_position_response(out_idx, w)?;
                 compliance.push(g.norm());
                 position.push(p);
             }

@@ -9,8 +9,8 @@ use stiction_control::{Cascade, CascadeInput, CascadeState};
 
 use crate::error::DesignError;
 use crate::linalg::{
-    balanced, certainly_unstable, discrete_damping, discrete_lyapunov, eigenvalues_of,
-    eigenvalues_of_balanced,
+    balance_scaling, balanced, certainly_unstable, discrete_damping, discrete_lyapunov,
+    eigenvalues_of, eigenvalues_of_balanced, require_finite_norms,
 };
 
 /// The matrix named in the errors of the poles.
@@ -370,23 +370,6 @@ impl ClosedLoop {
         g
     }
 
-    /// [`ClosedLoop::frequency_response`] of `output` and [`ClosedLoop::position_response`] from
-    /// `input` at `omega`, from one resolvent: the same values as the two calls. The position's
-    /// own error (a speed loop at zero frequency) is the second value's.
-    pub(crate) fn output_and_position_response(
-        &self,
-        input: usize,
-        output: usize,
-        omega: f64,
-    ) -> Result<(Complex<f64>, Response), DesignError> {
-        let (x, z) = self.resolvent(input, omega)?;
-        let position = match &self.position_increment {
-            None => Ok(self.output_of(&x, input, OUTPUT_POSITION)),
-            Some((inc_c, inc_d)) => Self::position_of(&x, z, inc_c, inc_d, input),
-        };
-        Ok((self.output_of(&x, input, output), position))
-    }
-
     /// The position's response of a speed loop from the resolvent `x` at `z` (see
     /// [`ClosedLoop::position_response`]).
     fn position_of(
@@ -448,6 +431,153 @@ impl ClosedLoop {
             return Ok(0.0);
         }
         Ok(self.h2_norm(INPUT_NOISE, OUTPUT_TORQUE_REF)? * position_noise_rms)
+    }
+}
+
+/// The frequency responses of one input of a loop at many frequencies, from the Hessenberg form
+/// of `A` computed once (`A = Q H Q^T`, nalgebra's Householder reduction): at each `z`, `zI - H`
+/// is upper Hessenberg, and an elimination with partial pivoting between neighbouring rows
+/// (O(n^2)) replaces an LU factorization of `zI - A` (O(n^3)). The outputs are taken in the
+/// Hessenberg basis (`c Q`), so the resolvent itself is never transformed back.
+pub(crate) struct FrequencySweep<'a> {
+    lp: &'a ClosedLoop,
+    input: usize,
+    /// `H`, row-major.
+    h: Vec<f64>,
+    /// `Q^T b` of the input.
+    b: Vec<f64>,
+    /// `c Q`, one row per output, row-major.
+    c: Vec<f64>,
+    /// `inc_c^T Q` of the position increment (speed mode).
+    inc: Option<Vec<f64>>,
+    /// `zI - H` during the elimination, row-major.
+    w: Vec<Complex<f64>>,
+    /// The resolvent in the Hessenberg basis, `(zI - H)^-1 Q^T b`, at the last `z`.
+    y: Vec<Complex<f64>>,
+    z: Complex<f64>,
+}
+
+impl<'a> FrequencySweep<'a> {
+    /// The sweep of `input` of `lp`.
+    pub(crate) fn new(lp: &'a ClosedLoop, input: usize) -> Result<Self, DesignError> {
+        let n = lp.order();
+        // Balanced first (D^-1 A D, powers of two): the loops' states differ in scale by orders
+        // of magnitude, and the output's sum c x then cancels far less.
+        let mut a = lp.a.clone();
+        require_finite_norms(POLES_OF, &a)?;
+        let s = balance_scaling(POLES_OF, &mut a)?;
+        let (q, h) = nalgebra::linalg::Hessenberg::new(a).unpack();
+        let b = q.transpose() * DVector::from_fn(n, |i, _| lp.b[(i, input)] / s[i]);
+        let c = DMatrix::from_fn(lp.c.nrows(), n, |o, i| lp.c[(o, i)] * s[i]) * &q;
+        let inc = lp.position_increment.as_ref().map(|(inc_c, _)| {
+            let inc_c = DVector::from_fn(n, |i, _| inc_c[i] * s[i]);
+            (inc_c.transpose() * &q).iter().copied().collect()
+        });
+        Ok(FrequencySweep {
+            lp,
+            input,
+            h: (0..n * n).map(|k| h[(k / n, k % n)]).collect(),
+            b: b.iter().copied().collect(),
+            c: (0..c.len()).map(|k| c[(k / n, k % n)]).collect(),
+            inc,
+            w: vec![Complex::new(0.0, 0.0); n * n],
+            y: vec![Complex::new(0.0, 0.0); n],
+            z: Complex::new(1.0, 0.0),
+        })
+    }
+
+    /// Solves for the resolvent at `z = exp(j omega T)`.
+    fn at(&mut self, omega: f64) -> Result<(), DesignError> {
+        let n = self.y.len();
+        let z = Complex::from_polar(1.0, omega * self.lp.sample_time);
+        let (w, y) = (&mut self.w, &mut self.y);
+        for (k, (wk, hk)) in w.iter_mut().zip(&self.h).enumerate() {
+            let diag = if k / n == k % n {
+                z
+            } else {
+                Complex::new(0.0, 0.0)
+            };
+            *wk = diag - *hk;
+        }
+        for (yk, bk) in y.iter_mut().zip(&self.b) {
+            *yk = Complex::new(*bk, 0.0);
+        }
+        let singular = DesignError::Numerical("frequency on a pole");
+        for k in 0..n.saturating_sub(1) {
+            // Column k has one entry below the diagonal (row k + 1).
+            if w[(k + 1) * n + k].norm_sqr() > w[k * n + k].norm_sqr() {
+                for j in k..n {
+                    w.swap(k * n + j, (k + 1) * n + j);
+                }
+                y.swap(k, k + 1);
+            }
+            let pivot = w[k * n + k];
+            if pivot.norm_sqr() == 0.0 {
+                return Err(singular);
+            }
+            let l = w[(k + 1) * n + k] / pivot;
+            for j in k + 1..n {
+                let u = w[k * n + j];
+                w[(k + 1) * n + j] -= l * u;
+            }
+            let yk = y[k];
+            y[k + 1] -= l * yk;
+        }
+        for k in (0..n).rev() {
+            let mut s = y[k];
+            for j in k + 1..n {
+                s -= w[k * n + j] * y[j];
+            }
+            let pivot = w[k * n + k];
+            if pivot.norm_sqr() == 0.0 {
+                return Err(singular);
+            }
+            y[k] = s / pivot;
+        }
+        if y.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+            return Err(singular);
+        }
+        self.z = z;
+        Ok(())
+    }
+
+    /// `c y` for the row `c`, plus the feedthrough `d`.
+    fn combine(&self, c: &[f64], d: f64) -> Complex<f64> {
+        let mut g = Complex::new(d, 0.0);
+        for (yi, ci) in self.y.iter().zip(c) {
+            g += yi * *ci;
+        }
+        g
+    }
+
+    /// [`ClosedLoop::frequency_response`] of `output` and [`ClosedLoop::position_response`] of
+    /// the sweep's input at `omega`, from one resolvent (up to rounding: an elimination in the
+    /// Hessenberg basis instead of an LU factorization in the loop's). The position's own error (a
+    /// speed loop at zero frequency) is the second value's.
+    pub(crate) fn output_and_position_response(
+        &mut self,
+        output: usize,
+        omega: f64,
+    ) -> Result<(Complex<f64>, Response), DesignError> {
+        self.at(omega)?;
+        let n = self.y.len();
+        let (lp, input) = (self.lp, self.input);
+        let row = |o: usize| &self.c[o * n..(o + 1) * n];
+        let g = self.combine(row(output), lp.d[(output, input)]);
+        let position = match (&self.inc, &lp.position_increment) {
+            (Some(inc), Some((_, inc_d))) => {
+                let den = self.z - Complex::new(1.0, 0.0);
+                if den.norm() == 0.0 {
+                    Err(DesignError::Numerical(
+                        "the position of a speed loop at zero frequency",
+                    ))
+                } else {
+                    Ok(self.combine(inc, inc_d[input]) / den)
+                }
+            }
+            _ => Ok(self.combine(row(OUTPUT_POSITION), lp.d[(OUTPUT_POSITION, input)])),
+        };
+        Ok((g, position))
     }
 }
 

@@ -43,8 +43,15 @@ pub fn require_finite_norms(what: &'static str, m: &DMatrix<f64>) -> Result<(), 
 /// the 2-norm and radix 2, so the scaling is exact), with capped sweeps and a refusal instead of an
 /// endless loop when a squared norm overflows. Power-of-two scalings keep the eigenvalues exact.
 fn balance(what: &'static str, m: &mut DMatrix<f64>) -> Result<(), DesignError> {
+    balance_scaling(what, m).map(|_| ())
+}
+
+/// [`balance`], returning the scaling `s`: the balanced matrix is `D^-1 M D`, `D = diag(s)` (powers
+/// of two, so the similarity is exact).
+pub fn balance_scaling(what: &'static str, m: &mut DMatrix<f64>) -> Result<Vec<f64>, DesignError> {
     const RADIX: f64 = 2.0;
     let n = m.nrows();
+    let mut scaling = vec![1.0; n];
     for _ in 0..MAX_BALANCING_SWEEPS {
         let mut converged = true;
         for i in 0..n {
@@ -78,10 +85,11 @@ fn balance(what: &'static str, m: &mut DMatrix<f64>) -> Result<(), DesignError> 
                 converged = false;
                 m.column_mut(i).scale_mut(f);
                 m.row_mut(i).unscale_mut(f);
+                scaling[i] *= f;
             }
         }
         if converged {
-            return Ok(());
+            return Ok(scaling);
         }
     }
     Err(DesignError::IterationLimit {

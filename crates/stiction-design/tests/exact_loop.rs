@@ -766,3 +766,146 @@ fn instability_proof_never_refuses_a_stable_matrix_and_finds_clear_instability()
     assert!(!certainly_unstable(&(rot(0.3) * 0.999)));
     assert!(certainly_unstable(&(rot(0.3) * 1.01)));
 }
+
+/// A double-double number `hi + lo` (about 32 digits) for the reference frequency responses.
+#[derive(Clone, Copy)]
+struct Dd(f64, f64);
+
+impl Dd {
+    fn of(x: f64) -> Dd {
+        Dd(x, 0.0)
+    }
+    /// Error-free sum (Knuth) of `a + b`, renormalized.
+    fn add(self, o: Dd) -> Dd {
+        let s = self.0 + o.0;
+        let bb = s - self.0;
+        let e = (self.0 - (s - bb)) + (o.0 - bb) + self.1 + o.1;
+        let h = s + e;
+        Dd(h, e - (h - s))
+    }
+    /// `a b` for plain `a`, `b` (error-free by a fused multiply-add).
+    fn prod(a: f64, b: f64) -> Dd {
+        let p = a * b;
+        Dd(p, a.mul_add(b, -p))
+    }
+    fn neg(self) -> Dd {
+        Dd(-self.0, -self.1)
+    }
+}
+
+/// `sum_i m_i x_i` (complex `m_i`, `x_i`, each `x_i = hi + lo` of two complex parts) in double-double.
+fn dd_dot(m: &[Complex<f64>], x: &[(Complex<f64>, Complex<f64>)]) -> (Dd, Dd) {
+    let (mut re, mut im) = (Dd::of(0.0), Dd::of(0.0));
+    for (mi, (xh, xl)) in m.iter().zip(x) {
+        for xp in [xh, xl] {
+            re = re
+                .add(Dd::prod(mi.re, xp.re))
+                .add(Dd::prod(mi.im, xp.im).neg());
+            im = im.add(Dd::prod(mi.re, xp.im)).add(Dd::prod(mi.im, xp.re));
+        }
+    }
+    (re, im)
+}
+
+/// `c (zI - A)^-1 b + d` at `z = exp(j w T)` by LU with two steps of iterative refinement, the
+/// residuals and the output's sum in double-double: accurate to about the rounding of its result
+/// even where the sum cancels (an integrating loop's compliance at low frequency).
+fn reference_response(a: &DMatrix<f64>, b: &[f64], c: &[f64], d: f64, z: Complex<f64>) -> f64 {
+    let n = a.nrows();
+    let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+        let e = if i == j { z } else { Complex::new(0.0, 0.0) };
+        e - Complex::new(a[(i, j)], 0.0)
+    });
+    let lu = m.clone().lu();
+    let bc = nalgebra::DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(b[i], 0.0));
+    let hi = lu.solve(&bc).expect("a regular zI - A");
+    let mut x: Vec<(Complex<f64>, Complex<f64>)> =
+        hi.iter().map(|&h| (h, Complex::new(0.0, 0.0))).collect();
+    for _ in 0..2 {
+        let r = nalgebra::DVector::<Complex<f64>>::from_fn(n, |i, _| {
+            let row: Vec<Complex<f64>> = (0..n).map(|j| -m[(i, j)]).collect();
+            let (re, im) = dd_dot(&row, &x);
+            let re = re.add(Dd::of(b[i]));
+            Complex::new(re.0 + re.1, im.0 + im.1)
+        });
+        let dx = lu.solve(&r).expect("a regular zI - A");
+        for (xi, dxi) in x.iter_mut().zip(dx.iter()) {
+            // hi + (lo + dx), renormalized per part
+            let (re, im) = (
+                Dd(xi.0.re, 0.0).add(Dd::of(xi.1.re)).add(Dd::of(dxi.re)),
+                Dd(xi.0.im, 0.0).add(Dd::of(xi.1.im)).add(Dd::of(dxi.im)),
+            );
+            *xi = (Complex::new(re.0, im.0), Complex::new(re.1, im.1));
+        }
+    }
+    let cc: Vec<Complex<f64>> = c.iter().map(|&v| Complex::new(v, 0.0)).collect();
+    let (re, im) = dd_dot(&cc, &x);
+    let re = re.add(Dd::of(d));
+    Complex::new(re.0 + re.1, im.0 + im.1).norm()
+}
+
+#[test]
+fn analysis_stiffness_is_the_refined_frequency_response() {
+    // The analysis sweeps the frequencies in the Hessenberg basis of the balanced A (one
+    // reduction, then an O(n^2) elimination per frequency). Reference: LU with two steps of
+    // iterative refinement in double-double. An f64 evaluation of c x carries the rounding of its
+    // largest terms, which scale with the response's peak, not with its value where it vanishes
+    // (an integrating loop at low frequency, C's compliance as w^2): tolerance 1e-11 of the
+    // largest value on the grid (measured: at most 1e-14 for the compliances, 7e-12 for C's
+    // position in speed mode, which grows as 1/w at low frequency).
+    let b = |e| Structure::AccelerationFeedback(e);
+    let mut compared = 0;
+    for mode in [LoopMode::Speed, LoopMode::Position] {
+        for s in [
+            Structure::Standard,
+            b(EstimatorKind::Ideal),
+            b(EstimatorKind::Difference),
+            b(EstimatorKind::FilteredDifference),
+            b(EstimatorKind::DoubleDerivative),
+            b(EstimatorKind::Observer),
+            Structure::DisturbanceObserver,
+        ] {
+            let d = design(&request(mode, s)).unwrap();
+            let an = analyze(&d).unwrap();
+            let lp = &an.closed_loop;
+            let out = match mode {
+                LoopMode::Speed => OUTPUT_SPEED,
+                LoopMode::Position => OUTPUT_POSITION,
+            };
+            let n = lp.order();
+            let bcol: Vec<f64> = (0..n).map(|i| lp.b[(i, INPUT_LOAD)]).collect();
+            let row: Vec<f64> = (0..n).map(|i| lp.c[(out, i)]).collect();
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            for (k, &w) in an.stiffness.omega.iter().enumerate() {
+                let z = Complex::from_polar(1.0, w * lp.sample_time);
+                let g = reference_response(&lp.a, &bcol, &row, lp.d[(out, INPUT_LOAD)], z);
+                let p = match &lp.position_increment {
+                    None => g,
+                    Some((inc_c, inc_d)) => {
+                        let inc: Vec<f64> = inc_c.iter().copied().collect();
+                        reference_response(&lp.a, &bcol, &inc, inc_d[INPUT_LOAD], z)
+                            / (z - Complex::new(1.0, 0.0)).norm()
+                    }
+                };
+                want.push((g, p));
+                got.push((
+                    an.stiffness.compliance[k],
+                    an.position_stiffness.compliance[k],
+                ));
+                compared += 1;
+            }
+            let peak = want
+                .iter()
+                .fold((0.0f64, 0.0f64), |m, w| (m.0.max(w.0), m.1.max(w.1)));
+            for (k, (w, g)) in want.iter().zip(&got).enumerate() {
+                let at = an.stiffness.omega[k];
+                assert!(
+                    (g.0 - w.0).abs() <= 1e-11 * peak.0 && (g.1 - w.1).abs() <= 1e-11 * peak.1,
+                    "{} {mode:?} at {at}: {g:?} vs {w:?} (peaks {peak:?})",
+                    s.name()
+                );
+            }
+        }
+    }
+    assert!(compared >= 14 * 100, "{compared}");
+}
