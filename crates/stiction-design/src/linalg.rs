@@ -54,7 +54,7 @@ pub fn balance_scaling(what: &'static str, m: &mut DMatrix<f64>) -> Result<Vec<f
     let mut scaling = vec![1.0; n];
     for _ in 0..MAX_BALANCING_SWEEPS {
         let mut converged = true;
-        for i in 0..n {
+        for (i, scale) in scaling.iter_mut().enumerate() {
             let c2 = m.column(i).norm_squared();
             let r2 = m.row(i).norm_squared();
             let s = c2 + r2;
@@ -85,7 +85,7 @@ pub fn balance_scaling(what: &'static str, m: &mut DMatrix<f64>) -> Result<Vec<f
                 converged = false;
                 m.column_mut(i).scale_mut(f);
                 m.row_mut(i).unscale_mut(f);
-                scaling[i] *= f;
+                *scale *= f;
             }
         }
         if converged {
