@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use serde::ser::Error as _;
 use serde_json::{Value, json};
 use stiction_design::Design;
 use stiction_workbench::{Failure, Scenario, ScenarioError, StructureResult, export};
@@ -175,7 +176,12 @@ impl Memory {
         let zoom = traces::zoom(sc, tr);
         let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
         let json = |lo, hi| {
-            serde_json::to_string(&traces::curves(&r.run.structure, sc, tr, lo, hi, points))
+            let c = traces::curves(&r.run.structure, sc, tr, lo, hi, points);
+            // About 80 bytes per kept sample (an index and six f32 values): one allocation
+            // instead of the doublings of a growing buffer.
+            let mut out = Vec::with_capacity(80 * c.k.len() + 256);
+            serde_json::to_writer(&mut out, &c)?;
+            String::from_utf8(out).map_err(|e| serde_json::Error::custom(e.to_string()))
         };
         let (curves, zoom_curves) = match (json(0, tr.len()), json(lo, hi)) {
             (Ok(c), Ok(z)) => (c, z),
