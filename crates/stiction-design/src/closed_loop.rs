@@ -623,7 +623,7 @@ impl LoopCheck {
     }
 
     /// The check of the poles `poles` (sorted by decreasing `|z|`) of a loop sampled at `t`.
-    fn of_poles(poles: Vec<Complex<f64>>, t: f64, min_damping: f64) -> Self {
+    pub(crate) fn of_poles(poles: Vec<Complex<f64>>, t: f64, min_damping: f64) -> Self {
         let max_pole_magnitude = poles.first().map_or(0.0, |p| p.norm());
         let dominant_damping = poles.first().map_or(1.0, |p| discrete_damping(*p, t));
         let mut least_damping = 1.0;

@@ -20,8 +20,12 @@
 
 use std::cell::Cell;
 
+use nalgebra::Complex;
+
 use crate::closed_loop::{ClosedLoop, INPUT_NOISE, LoopCheck, OUTPUT_TORQUE_REF};
+use crate::discretize;
 use crate::error::{DefaultSearch, DesignError};
+use crate::linalg::sort_poles;
 use crate::optimum::{DampingOptimum, FreeParameter, Tuning, table_one};
 use crate::plant::ZohPlant;
 use crate::request::{DesignRequest, EstimatorKind, Filters, Structure};
@@ -144,6 +148,19 @@ impl<'a> Judge<'a> {
         filters: &Filters,
         free: FreeParameter,
     ) -> Result<Option<Tuning>, DesignError> {
+        self.admissible_as(self.req.structure, &Filters::default(), filters, free)
+    }
+
+    /// [`Judge::admissible`] of the candidate's Table I tuning (from the request's structure and
+    /// `filters`) on the loop of `structure` with `loop_filters` (the same filters for the
+    /// request's structure).
+    fn admissible_as(
+        &mut self,
+        structure: Structure,
+        loop_filters: &Filters,
+        filters: &Filters,
+        free: FreeParameter,
+    ) -> Result<Option<Tuning>, DesignError> {
         let req = self.req;
         let ts = sum_of_small_time_constants(&req.drive, req.structure, filters);
         let tuning = match table_one(req.mode, self.optimum, req.drive.tm, req.drive.tb, ts, free) {
@@ -151,7 +168,12 @@ impl<'a> Judge<'a> {
             Err(DesignError::NegativeKm { .. }) => return Ok(None),
             Err(e) => return Err(e),
         };
-        let lp = self.loops.build(req, req.structure, &tuning, filters)?;
+        let loop_filters = if structure == req.structure {
+            filters
+        } else {
+            loop_filters
+        };
+        let lp = self.loops.build(req, structure, &tuning, loop_filters)?;
         let check = match self.proofs {
             // Most candidates a search refuses are unstable: a proof of that is cheaper than the
             // poles (and a proven-unstable loop adds nothing to `best_damping`).
@@ -503,18 +525,46 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// The observer's rule with `Km` free ([`observer_default`]), the largest admissible `Km` of
-    /// each `Teo` found from the top.
+    /// The observer's rule with `Km` free ([`observer_default`]) by the separation principle: the
+    /// poles of the loop with the observer are those of the same loop with the ideal estimator
+    /// (the same tuning: `TS` does not depend on `Teo`), the observer's error poles as designed,
+    /// and 0 (the held torque reference the observer takes). The largest admissible `Km` of a `Teo`
+    /// is therefore that of the ideal estimator's loop, four states smaller, found once from the
+    /// top, wherever the error poles of `Teo` pass the rule themselves. [`Search::exhaustive`]
+    /// judges the whole loops; the test that the two choose alike covers the principle.
     fn fast_observer(&self) -> Option<(Filters, FreeParameter)> {
         let req = self.req;
         let t = req.drive.sample_time;
         let ideal = Structure::AccelerationFeedback(EstimatorKind::Ideal);
         let mut judge = self.judge();
+        let mut ideal_km = None;
         for n in 1..=MAX_FILTER_MULTIPLE_B {
             let f = with_filter(req.structure, Some(n as f64 * t));
-            let Some((tuning, free)) = largest_km(&mut judge, &f).ok()? else {
+            let teo = f.teo?;
+            let observer = discretize::observer(&req.drive, teo, &DampingOptimum::SPEED).ok()?;
+            let mut error_poles = observer.poles.to_vec();
+            error_poles.push(Complex::new(0.0, 0.0));
+            sort_poles(&mut error_poles);
+            if !LoopCheck::of_poles(error_poles, t, self.damping).accepted {
                 continue;
+            }
+            let found = match ideal_km {
+                Some(found) => found,
+                None => {
+                    let mut found = None;
+                    for km in km_grid().rev() {
+                        let free = FreeParameter::Km(km);
+                        let default = Filters::default();
+                        if let Some(tu) = judge.admissible_as(ideal, &default, &f, free).ok()? {
+                            found = Some((tu, free));
+                            break;
+                        }
+                    }
+                    *ideal_km.insert(found)
+                }
             };
+            // No admissible Km: the scan decides and words the error.
+            let (tuning, free) = found?;
             let own = noise_gain(&mut judge, req.structure, &tuning, &f).ok()?;
             let reference = noise_gain(&mut judge, ideal, &tuning, &Filters::default()).ok()?;
             if own <= OBSERVER_NOISE_RATIO * reference {
@@ -726,8 +776,9 @@ mod tests {
             b(EstimatorKind::Observer),
         ];
         let mut rng = SplitMix(7);
-        let (mut decided, mut declined, mut proofs) = (0, 0, 0);
-        for case in 0..240 {
+        let (mut decided, mut declined, mut proofs, mut observers) = (0, 0, 0, 0);
+        // The last 80 cases are all observers (their fast rule is the separation principle).
+        for case in 0..320 {
             let t = rng.log(2.5e-4, 4e-3);
             let drive = Drive {
                 tm: rng.log(0.001, 2.0),
@@ -736,7 +787,8 @@ mod tests {
                 sample_time: t,
             };
             let mode = rng.pick(&[LoopMode::Speed, LoopMode::Position]);
-            let mut req = DesignRequest::new(drive, mode, structures[case % structures.len()]);
+            let structure = structures[if case < 240 { case % 5 } else { 4 }];
+            let mut req = DesignRequest::new(drive, mode, structure);
             if rng.next().is_multiple_of(3) {
                 req.encoder_quantum = Some(rng.log(1e-6, 1e-3));
             }
@@ -776,6 +828,9 @@ mod tests {
                 (Some(fast), Ok(all)) => {
                     assert_eq!(fast, all, "case {case}: {req:?}");
                     decided += 1;
+                    if req.structure == b(EstimatorKind::Observer) {
+                        observers += 1;
+                    }
                 }
                 (None, _) => declined += 1,
                 (Some(fast), Err(e)) => {
@@ -783,9 +838,11 @@ mod tests {
                 }
             }
         }
+        // The observer's choices by the separation principle among them.
         assert!(
-            decided > 150 && declined > 10 && proofs > 10_000,
-            "{decided} decided, {declined} declined, {proofs} candidates proven unstable"
+            decided > 150 && declined > 10 && proofs > 10_000 && observers > 50,
+            "{decided} decided ({observers} observers), {declined} declined, {proofs} candidates \
+             proven unstable"
         );
     }
 }

@@ -149,8 +149,13 @@ pub fn eigenvalues_of_balanced(b: DMatrix<f64>) -> Result<Vec<Complex<f64>>, Des
         },
     )?;
     let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
-    ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
+    sort_poles(&mut ev);
     Ok(ev)
+}
+
+/// The order of [`eigenvalues`]: decreasing magnitude, ties by imaginary part, descending.
+pub fn sort_poles(p: &mut [Complex<f64>]) {
+    p.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
 }
 
 /// Squarings of [`certainly_unstable`]: powers up to `A^(2^MAX_CERTIFICATE_SQUARINGS)`.
