@@ -12,11 +12,11 @@ use crate::linalg::{
     balance_scaling, balanced, certainly_unstable, discrete_damping, discrete_lyapunov,
     eigenvalues_of, eigenvalues_of_balanced, require_finite_norms,
 };
+use crate::optimum::LoopMode;
+use crate::plant::Drive;
 
 /// The matrix named in the errors of the poles.
 const POLES_OF: &str = "the closed-loop matrix A";
-use crate::optimum::LoopMode;
-use crate::plant::Drive;
 
 /// Input index of the reference (`aR` in position mode, `wR` in speed mode, per-unit).
 pub const INPUT_REFERENCE: usize = 0;
@@ -435,24 +435,25 @@ impl ClosedLoop {
 }
 
 /// The frequency responses of one input of a loop at many frequencies, from the Hessenberg form
-/// of `A` computed once (`A = Q H Q^T`, nalgebra's Householder reduction): at each `z`, `zI - H`
-/// is upper Hessenberg, and an elimination with partial pivoting between neighbouring rows
-/// (O(n^2)) replaces an LU factorization of `zI - A` (O(n^3)). The outputs are taken in the
-/// Hessenberg basis (`c Q`), so the resolvent itself is never transformed back.
+/// of the balanced `A` computed once (`D^-1 A D = Q H Q^T`, `D` the balancing's powers of two,
+/// nalgebra's Householder reduction): at each `z`, `zI - H` is upper Hessenberg, and an
+/// elimination with partial pivoting between neighbouring rows (O(n^2)) replaces an LU
+/// factorization of `zI - A` (O(n^3)). The input is taken as `Q^T D^-1 b` and the outputs as
+/// `c D Q`, so the resolvent itself is never transformed back.
 pub(crate) struct FrequencySweep<'a> {
     lp: &'a ClosedLoop,
     input: usize,
     /// `H`, row-major.
     h: Vec<f64>,
-    /// `Q^T b` of the input.
+    /// `Q^T D^-1 b` of the input.
     b: Vec<f64>,
-    /// `c Q`, one row per output, row-major.
+    /// `c D Q`, one row per output, row-major.
     c: Vec<f64>,
-    /// `inc_c^T Q` of the position increment (speed mode).
+    /// `inc_c^T D Q` of the position increment (speed mode).
     inc: Option<Vec<f64>>,
     /// `zI - H` during the elimination, row-major.
     w: Vec<Complex<f64>>,
-    /// The resolvent in the Hessenberg basis, `(zI - H)^-1 Q^T b`, at the last `z`.
+    /// The resolvent in the Hessenberg basis, `(zI - H)^-1 Q^T D^-1 b`, at the last `z`.
     y: Vec<Complex<f64>>,
     z: Complex<f64>,
 }

@@ -148,12 +148,11 @@ impl<'a> Judge<'a> {
         filters: &Filters,
         free: FreeParameter,
     ) -> Result<Option<Tuning>, DesignError> {
-        self.admissible_as(self.req.structure, &Filters::default(), filters, free)
+        self.admissible_as(self.req.structure, filters, filters, free)
     }
 
-    /// [`Judge::admissible`] of the candidate's Table I tuning (from the request's structure and
-    /// `filters`) on the loop of `structure` with `loop_filters` (the same filters for the
-    /// request's structure).
+    /// [`Judge::admissible`] of the candidate's Table I tuning (`TS` from the request's structure
+    /// and `filters`) judged on the loop of `structure` with `loop_filters`.
     fn admissible_as(
         &mut self,
         structure: Structure,
@@ -167,11 +166,6 @@ impl<'a> Judge<'a> {
             Ok(t) => t,
             Err(DesignError::NegativeKm { .. }) => return Ok(None),
             Err(e) => return Err(e),
-        };
-        let loop_filters = if structure == req.structure {
-            filters
-        } else {
-            loop_filters
         };
         let lp = self.loops.build(req, structure, &tuning, loop_filters)?;
         let check = match self.proofs {

@@ -164,7 +164,8 @@ pub const MAX_CERTIFICATE_SQUARINGS: usize = 10;
 /// Whether the spectral radius of `b` is proven above 1, from the traces of its powers
 /// `P = b^k`, `k = 2, 4, 8, ...`: `|tr b^k| <= n rho^k`, so `|tr P| > n` means `rho > 1`. The
 /// powers are computed by squaring, with a bound `E` of the rounding error of each (Frobenius
-/// norm, `|fl(P P) - P P| <= g |P| |P|`, `g = n u/(1 - n u)`, and `E' = 2 |P| E + E^2 + g |P|^2`);
+/// norm, `|fl(P P) - P P| <= g |P| |P|`, `g = n u/(1 - n u)`, and `E' = 2 |P| E + 3 E^2 + g |P|^2`
+/// for the computed `P`);
 /// the proof counts only where `|tr P| - sqrt(n) E - g sum |P_ii| > n`. `false` is no statement:
 /// the search stops when `|P| + E < 1` (then `rho < 1`), when `|P|` grows too large to square,
 /// or after [`MAX_CERTIFICATE_SQUARINGS`].
@@ -192,7 +193,8 @@ pub fn certainly_unstable(b: &DMatrix<f64>) -> bool {
             return false;
         }
         p.mul_to(&p, &mut q);
-        err = 2.0 * norm * err + err * err + g * norm * norm;
+        // |P^2 - fl(P P)| <= 2 |P| E + E^2 + g |P|^2 with the exact power's |P| <= norm + E.
+        err = 2.0 * norm * err + 3.0 * err * err + g * norm * norm;
         std::mem::swap(&mut p, &mut q);
         let (trace, abs_trace) = (0..n).fold((0.0, 0.0), |(t, a), i| {
             let d = p[(i, i)];
