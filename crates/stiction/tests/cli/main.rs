@@ -2024,6 +2024,53 @@ fn chromium() -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
+/// `html` with the script `check` put first in its head, loaded in headless Chromium at
+/// 1400 x 1000 px from a file in `dir`: the JSON the script writes into `<pre id="stiction-check">`.
+/// `None`, with a line saying the check was skipped, where there is no Chromium, unless
+/// `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a failure.
+fn checked_in_chromium(html: &str, check: &str, dir: &Path) -> Option<Value> {
+    let Some(browser) = chromium() else {
+        assert!(
+            std::env::var_os("STICTION_REQUIRE_BROWSER").is_none(),
+            "STICTION_REQUIRE_BROWSER is set but no chromium was found"
+        );
+        eprintln!("browser check skipped: no chromium (install Debian's chromium to run it)");
+        return None;
+    };
+    let head = html.find("<head>").expect("a head") + "<head>".len();
+    let page = dir.join("checked.html");
+    std::fs::write(&page, format!("{}{check}{}", &html[..head], &html[head..])).unwrap();
+    let out = std::process::Command::new(&browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--window-size=1400,1000",
+            "--virtual-time-budget=20000",
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let a = dom
+        .find("<pre id=\"stiction-check\">")
+        .expect("the page check ran")
+        + "<pre id=\"stiction-check\">".len();
+    let b = a + dom[a..].find("</pre>").unwrap();
+    let json = dom[a..b]
+        .replace("&quot;", "\"")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&");
+    Some(serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}")))
+}
+
 /// The page check run inside the browser: errors are collected from the first script on, then,
 /// once the page has loaded (every `<details>` opened), the layout at the window's width is
 /// measured and written into the page as JSON, which `--dump-dom` prints.
@@ -2060,51 +2107,13 @@ window.addEventListener('load', () => {
 /// without Chromium, unless `STICTION_REQUIRE_BROWSER` is set (CI), which makes that a failure.
 #[test]
 fn report_renders_in_headless_chromium_at_1400_px() {
-    let Some(browser) = chromium() else {
-        assert!(
-            std::env::var_os("STICTION_REQUIRE_BROWSER").is_none(),
-            "STICTION_REQUIRE_BROWSER is set but no chromium was found"
-        );
-        eprintln!("browser check skipped: no chromium (install Debian's chromium to run it)");
-        return;
-    };
     let tmp = tempfile::tempdir().unwrap();
     let o = tmp.path().join("o");
     bin().arg("compare").arg("--out").arg(&o).assert().success();
     let html = std::fs::read_to_string(o.join("report.html")).unwrap();
-    let head = html.find("<head>").expect("a head") + "<head>".len();
-    let checked = format!("{}{PAGE_CHECK}{}", &html[..head], &html[head..]);
-    let page = tmp.path().join("checked.html");
-    std::fs::write(&page, checked).unwrap();
-    let out = std::process::Command::new(&browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--window-size=1400,1000",
-            "--virtual-time-budget=20000",
-            "--dump-dom",
-        ])
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("chromium runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let dom = String::from_utf8_lossy(&out.stdout);
-    let a = dom
-        .find("<pre id=\"stiction-check\">")
-        .expect("the page check ran")
-        + "<pre id=\"stiction-check\">".len();
-    let b = a + dom[a..].find("</pre>").unwrap();
-    let json = dom[a..b]
-        .replace("&quot;", "\"")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&amp;", "&");
-    let v: Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let Some(v) = checked_in_chromium(&html, PAGE_CHECK, tmp.path()) else {
+        return;
+    };
     let errors = v["errors"].as_array().unwrap();
     assert!(errors.is_empty(), "page errors: {errors:?}");
     let vw = v["viewport"].as_f64().unwrap();

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::{bin, chromium};
+use super::{bin, checked_in_chromium};
 
 /// A short position step with hunting (Karnopp friction, mS > mC) and three structures; B's `te`
 /// is given so that a sweep of it can make its design impossible.
@@ -547,14 +547,6 @@ fn out_is_refused_before_any_point_runs() {
 /// the window, every figure drawn. Skipped without Chromium unless `STICTION_REQUIRE_BROWSER`.
 #[test]
 fn the_sweep_report_renders_in_headless_chromium() {
-    let Some(browser) = chromium() else {
-        assert!(
-            std::env::var_os("STICTION_REQUIRE_BROWSER").is_none(),
-            "STICTION_REQUIRE_BROWSER is set but no chromium was found"
-        );
-        eprintln!("browser check skipped: no chromium");
-        return;
-    };
     let tmp = tempfile::tempdir().unwrap();
     let f = scenario(tmp.path());
     let out = tmp.path().join("o");
@@ -587,30 +579,9 @@ window.addEventListener('load', () => {
 });
 </script>"#;
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    let head = html.find("<head>").unwrap() + "<head>".len();
-    let page = tmp.path().join("checked.html");
-    std::fs::write(&page, format!("{}{check}{}", &html[..head], &html[head..])).unwrap();
-    let o = std::process::Command::new(&browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--window-size=1400,1000",
-            "--virtual-time-budget=20000",
-            "--dump-dom",
-        ])
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let dom = String::from_utf8_lossy(&o.stdout);
-    let a = dom
-        .find("<pre id=\"stiction-check\">")
-        .expect("the check ran")
-        + "<pre id=\"stiction-check\">".len();
-    let b = a + dom[a..].find("</pre>").unwrap();
-    let text = dom[a..b].replace("&quot;", "\"").replace("&amp;", "&");
-    let v: Value = serde_json::from_str(&text).unwrap();
+    let Some(v) = checked_in_chromium(&html, check, tmp.path()) else {
+        return;
+    };
     assert!(v["errors"].as_array().unwrap().is_empty(), "{v}");
     let vw = v["viewport"].as_f64().unwrap();
     assert!(
