@@ -39,14 +39,11 @@ impl Error {
     /// A failure of designing or running `scenarios`: a design failure names its structure as
     /// `structure[i]` (the server's key for it too).
     fn of_design(label: &str, f: Failure, scenarios: &[Scenario]) -> Self {
-        match f {
-            Failure::Input(m) => Error::Input {
-                label: label.to_string(),
-                key: message::structure_key(&m, scenarios),
-                message: m,
-            },
-            Failure::Run(m) => Error::Run(m),
+        let mut e = Error::of_failure(label, f);
+        if let Error::Input { message, key, .. } = &mut e {
+            *key = message::structure_key(message, scenarios);
         }
+        e
     }
 
     fn of_failure(label: &str, f: Failure) -> Self {

@@ -9,8 +9,8 @@ use stiction_control::{Cascade, CascadeInput, CascadeState};
 
 use crate::error::DesignError;
 use crate::linalg::{
-    balance_scaling, balanced, certainly_unstable, discrete_damping, discrete_lyapunov,
-    eigenvalues_of, eigenvalues_of_balanced, require_finite_norms,
+    balanced, balanced_with_scaling, certainly_unstable, discrete_damping, discrete_lyapunov,
+    eigenvalues_of, eigenvalues_of_balanced,
 };
 use crate::optimum::LoopMode;
 use crate::plant::Drive;
@@ -370,19 +370,9 @@ impl ClosedLoop {
         g
     }
 
-    /// The position's response of a speed loop from the resolvent `x` at `z` (see
-    /// [`ClosedLoop::position_response`]).
-    fn position_of(
-        x: &DVector<Complex<f64>>,
-        z: Complex<f64>,
-        inc_c: &DVector<f64>,
-        inc_d: &DVector<f64>,
-        input: usize,
-    ) -> Result<Complex<f64>, DesignError> {
-        let mut g = Complex::new(inc_d[input], 0.0);
-        for i in 0..x.len() {
-            g += x[i] * inc_c[i];
-        }
+    /// A speed loop's position response from its increment's response `g` at `z`: the sum of
+    /// the increments, `g / (z - 1)`; refused at zero frequency.
+    fn position_from_increment(g: Complex<f64>, z: Complex<f64>) -> Response {
         let den = z - Complex::new(1.0, 0.0);
         if den.norm() == 0.0 {
             return Err(DesignError::Numerical(
@@ -401,7 +391,11 @@ impl ClosedLoop {
             return self.frequency_response(input, OUTPUT_POSITION, omega);
         };
         let (x, z) = self.resolvent(input, omega)?;
-        Self::position_of(&x, z, inc_c, inc_d, input)
+        let mut g = Complex::new(inc_d[input], 0.0);
+        for i in 0..x.len() {
+            g += x[i] * inc_c[i];
+        }
+        Self::position_from_increment(g, z)
     }
 
     /// H2 norm (root of the sum of squared impulse-response samples) from `input` to `output`:
@@ -464,9 +458,7 @@ impl<'a> FrequencySweep<'a> {
         let n = lp.order();
         // Balanced first (D^-1 A D, powers of two): the loops' states differ in scale by orders
         // of magnitude, and the output's sum c x then cancels far less.
-        let mut a = lp.a.clone();
-        require_finite_norms(POLES_OF, &a)?;
-        let s = balance_scaling(POLES_OF, &mut a)?;
+        let (a, s) = balanced_with_scaling(POLES_OF, &lp.a)?;
         let (q, h) = nalgebra::linalg::Hessenberg::new(a).unpack();
         let b = q.transpose() * DVector::from_fn(n, |i, _| lp.b[(i, input)] / s[i]);
         let c = DMatrix::from_fn(lp.c.nrows(), n, |o, i| lp.c[(o, i)] * s[i]) * &q;
@@ -567,14 +559,7 @@ impl<'a> FrequencySweep<'a> {
         let g = self.combine(row(output), lp.d[(output, input)]);
         let position = match (&self.inc, &lp.position_increment) {
             (Some(inc), Some((_, inc_d))) => {
-                let den = self.z - Complex::new(1.0, 0.0);
-                if den.norm() == 0.0 {
-                    Err(DesignError::Numerical(
-                        "the position of a speed loop at zero frequency",
-                    ))
-                } else {
-                    Ok(self.combine(inc, inc_d[input]) / den)
-                }
+                ClosedLoop::position_from_increment(self.combine(inc, inc_d[input]), self.z)
             }
             _ => Ok(self.combine(row(OUTPUT_POSITION), lp.d[(OUTPUT_POSITION, input)])),
         };

@@ -545,15 +545,7 @@ impl<'a> Search<'a> {
             let found = match ideal_km {
                 Some(found) => found,
                 None => {
-                    let mut found = None;
-                    for km in km_grid().rev() {
-                        let free = FreeParameter::Km(km);
-                        let default = Filters::default();
-                        if let Some(tu) = judge.admissible_as(ideal, &default, &f, free).ok()? {
-                            found = Some((tu, free));
-                            break;
-                        }
-                    }
+                    let found = largest_km_on(&mut judge, ideal, &Filters::default(), &f).ok()?;
                     *ideal_km.insert(found)
                 }
             };
@@ -720,9 +712,20 @@ fn largest_km(
     judge: &mut Judge<'_>,
     f: &Filters,
 ) -> Result<Option<(Tuning, FreeParameter)>, DesignError> {
+    largest_km_on(judge, judge.req.structure, f, f)
+}
+
+/// [`largest_km`] with the candidates judged on the loop of `structure` with `loop_filters`
+/// ([`Judge::admissible_as`]).
+fn largest_km_on(
+    judge: &mut Judge<'_>,
+    structure: Structure,
+    loop_filters: &Filters,
+    f: &Filters,
+) -> Result<Option<(Tuning, FreeParameter)>, DesignError> {
     for km in km_grid().rev() {
         let free = FreeParameter::Km(km);
-        if let Some(tu) = judge.admissible(f, free)? {
+        if let Some(tu) = judge.admissible_as(structure, loop_filters, f, free)? {
             return Ok(Some((tu, free)));
         }
     }

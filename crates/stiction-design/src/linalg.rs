@@ -42,13 +42,8 @@ pub fn require_finite_norms(what: &'static str, m: &DMatrix<f64>) -> Result<(), 
 /// Parlett-Reinsch balancing in place (the algorithm of nalgebra's `balance_parlett_reinsch`, with
 /// the 2-norm and radix 2, so the scaling is exact), with capped sweeps and a refusal instead of an
 /// endless loop when a squared norm overflows. Power-of-two scalings keep the eigenvalues exact.
-fn balance(what: &'static str, m: &mut DMatrix<f64>) -> Result<(), DesignError> {
-    balance_scaling(what, m).map(|_| ())
-}
-
-/// [`balance`], returning the scaling `s`: the balanced matrix is `D^-1 M D`, `D = diag(s)` (powers
-/// of two, so the similarity is exact).
-pub fn balance_scaling(what: &'static str, m: &mut DMatrix<f64>) -> Result<Vec<f64>, DesignError> {
+/// Returns the scaling `s`: the balanced matrix is `D^-1 M D`, `D = diag(s)`.
+fn balance(what: &'static str, m: &mut DMatrix<f64>) -> Result<Vec<f64>, DesignError> {
     const RADIX: f64 = 2.0;
     let n = m.nrows();
     let mut scaling = vec![1.0; n];
@@ -113,25 +108,28 @@ pub fn eigenvalues_of(
     what: &'static str,
     m: &DMatrix<f64>,
 ) -> Result<Vec<Complex<f64>>, DesignError> {
-    if m.nrows() != m.ncols() {
-        return Err(DesignError::Numerical("eigenvalues of a non-square matrix"));
-    }
-    if m.nrows() == 0 {
-        return Ok(Vec::new());
-    }
     eigenvalues_of_balanced(balanced(what, m)?)
 }
 
 /// `m` checked ([`require_finite_norms`]) and balanced: the matrix whose real Schur form
 /// [`eigenvalues_of`] takes.
 pub fn balanced(what: &'static str, m: &DMatrix<f64>) -> Result<DMatrix<f64>, DesignError> {
+    balanced_with_scaling(what, m).map(|(b, _)| b)
+}
+
+/// [`balanced`] and its scaling `s`: the balanced matrix is `D^-1 m D`, `D = diag(s)` (powers of
+/// two, so the similarity is exact).
+pub fn balanced_with_scaling(
+    what: &'static str,
+    m: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, Vec<f64>), DesignError> {
     if m.nrows() != m.ncols() {
         return Err(DesignError::Numerical("eigenvalues of a non-square matrix"));
     }
     require_finite_norms(what, m)?;
     let mut b = m.clone();
-    balance(what, &mut b)?;
-    Ok(b)
+    let s = balance(what, &mut b)?;
+    Ok((b, s))
 }
 
 /// [`eigenvalues_of`] from the [`balanced`] matrix `b` (the same values, bit for bit).
