@@ -230,6 +230,54 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         .unwrap();
     assert!(tm > 0.0);
 
+    // The page's latency: one slider step at a time on the drive (every design and every run
+    // redone), each once the page is idle, timed by the page from the change to the painted
+    // frame that shows its answer.
+    until("an idle page", Duration::from_secs(30), || {
+        settled_metrics(&c)
+    })
+    .await;
+    let timings = |c: &fantoccini::Client| {
+        let c = c.clone();
+        async move {
+            let v = c
+                .execute("return window.stictionTimings;", vec![])
+                .await
+                .unwrap();
+            v.as_array().cloned().unwrap_or_default()
+        }
+    };
+    const STEPS: usize = 15;
+    for _ in 0..STEPS {
+        let seen = timings(&c).await.len();
+        slider.send_keys(&Key::Right.to_string()).await.unwrap();
+        until("the step's update", Duration::from_secs(10), || {
+            let c = c.clone();
+            async move { (timings(&c).await.len() > seen).then_some(()) }
+        })
+        .await;
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let all = timings(&c).await;
+    let steps = &all[all.len() - STEPS..];
+    let median = |field: &str| {
+        let mut v: Vec<f64> = steps.iter().map(|t| t[field].as_f64().unwrap()).collect();
+        v.sort_by(f64::total_cmp);
+        (v[STEPS / 2], v[STEPS - 1])
+    };
+    let (paint, paint_max) = median("change_to_paint");
+    let (request, _) = median("request");
+    let (server, _) = median("server");
+    let (render, _) = median("render");
+    eprintln!(
+        "page update after one drive.tm step ({STEPS} steps): median {paint:.1} ms (slowest \
+         {paint_max:.1} ms); request {request:.1} ms, server {server:.1} ms, drawing {render:.1} ms"
+    );
+    assert!(
+        paint < 100.0,
+        "the page updates {paint:.1} ms after a change (median), over the 100 ms target: {steps:?}"
+    );
+
     // Add a friction feedforward to structure A from the page: the request succeeds, the
     // metrics change, the address carries the new table, its level slider moves it, and a
     // reload of the address shows the same view.

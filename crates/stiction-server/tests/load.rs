@@ -1,6 +1,6 @@
 //! A bounded load test on loopback: a server on port 0 in this process, 32 clients sending slider
 //! changes (`POST /api/simulate` of low-speed.toml, a new friction value each time, so every run
-//! is redone) for `STICTION_LOAD_SECONDS` seconds (default 3; 10 for the full test). Every answer
+//! is redone) for 10 s (`STICTION_LOAD_SECONDS` sets another length, up to 60 s). Every answer
 //! is 200 or the documented 503 (busy); the latency percentiles, the 503 count and the resident
 //! memory before and after are printed (`--nocapture`).
 
@@ -41,7 +41,7 @@ async fn thirty_two_clients_get_answers_or_documented_503s() {
         .ok()
         .and_then(|s| s.parse().ok())
         .filter(|s: &f64| *s > 0.0 && *s <= 60.0)
-        .unwrap_or(3.0);
+        .unwrap_or(10.0);
     let server = Server::bind(IpAddr::V4(Ipv4Addr::LOCALHOST), 0, Limits::default())
         .await
         .expect("a loopback port");

@@ -1,12 +1,14 @@
 // The stiction workbench page: the scenario as form controls, every change sent to the server
-// (debounced, stale requests cancelled), the design table, the pole map, the responses and the
-// metrics drawn as SVG. The view's state lives in the address's fragment.
+// (one request at a time, the changes made meanwhile sent together when it answers), the design
+// table, the pole map, the responses and the metrics drawn as SVG. The view's state lives in the
+// address's fragment.
 "use strict";
 
 const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
   "#17becf", "#bcbd22", "#7f7f7f"];
 const SVGNS = "http://www.w3.org/2000/svg";
-const DEBOUNCE_MS = 120;
+// How many update timings `window.stictionTimings` keeps.
+const TIMINGS_KEPT = 100;
 
 // The seven structures of MODEL.md, as a scenario lists them (what "none listed" means).
 const DEFAULT_STRUCTURES = [
@@ -126,10 +128,15 @@ const state = {
   units: { position: "p.u.", speed: "p.u.", torque: "p.u.", per_unit: true },
   hidden: new Set(),
   last: null,
-  seq: 0,
-  abort: null,
-  timer: null,
+  inFlight: false,   // a simulate request is on its way
+  queued: false,     // a send is due at the end of this event turn
+  changedAt: null,   // performance.now() of the oldest change not yet sent
 };
+
+// One entry per drawn answer, newest last, in milliseconds: from the change to the frame that
+// shows it (`change_to_paint`), of which the request (`request`, the server's own share
+// `server`) and the drawing (`render`).
+window.stictionTimings = [];
 
 const $ = (id) => document.getElementById(id);
 const clone = (v) => JSON.parse(JSON.stringify(v));
@@ -803,39 +810,77 @@ function change(path, value, rebuildAfter) {
 
 function schedule() {
   writeHash();
-  clearTimeout(state.timer);
-  state.timer = setTimeout(send, DEBOUNCE_MS);
+  if (state.changedAt === null) state.changedAt = performance.now();
+  // A request in flight sends the changes made meanwhile when it answers; otherwise they go at
+  // the end of this event turn, together with any other change of the same turn.
+  if (state.inFlight || state.queued) return;
+  state.queued = true;
+  setTimeout(send, 0);
 }
 
 async function send() {
-  if (state.abort) state.abort.abort();
-  const abort = new AbortController();
-  state.abort = abort;
-  const my = ++state.seq;
+  state.queued = false;
+  state.inFlight = true;
+  const changedAt = state.changedAt;
+  state.changedAt = null;
   const status = $("status");
   status.classList.add("busy");
   const t0 = performance.now();
+  let answered = false;
   try {
     const r = await fetch("api/simulate", {
       method: "POST", headers: { "content-type": "application/json" },
-      body: JSON.stringify(state.current), signal: abort.signal,
+      body: JSON.stringify(state.current),
     });
     const j = await r.json();
-    if (my !== state.seq) return;
-    status.classList.remove("busy");
+    const t1 = performance.now();
     const server = (r.headers.get("server-timing") || "").match(/dur=([\d.]+)/);
-    status.textContent = `${(performance.now() - t0).toFixed(0)} ms${server ? ` (server ${Number(server[1]).toFixed(1)} ms)` : ""}`;
-    if (!r.ok) { showError(j.error); return; }
+    const serverMs = server ? Number(server[1]) : null;
+    answered = true;
+    // Changes made meanwhile go at once, before this answer is drawn: the drawing and the next
+    // request overlap, and a drag shows every answer on its way.
+    const stale = state.changedAt !== null;
+    finish();
+    if (!stale) status.classList.remove("busy");
+    if (!r.ok) {
+      if (!stale) { showError(j.error); record(changedAt, t0, t1, t1, serverMs); }
+      return;
+    }
     showError(null);
     state.last = j;
     state.units = j.units;
     render(j);
+    record(changedAt, t0, t1, performance.now(), serverMs);
   } catch (e) {
-    if (e.name === "AbortError") return;
-    if (my !== state.seq) return;
+    if (!answered) finish();
+    if (state.inFlight) return;
     status.classList.remove("busy");
-    showError({ message: `the server did not answer: ${e.message}`, kind: "network" });
+    showError(answered ? { message: `the page could not draw the answer: ${e.message}`, kind: "internal" }
+      : { message: `the server did not answer: ${e.message}`, kind: "network" });
   }
+}
+
+// The request is done: the changes made while it was in flight go now.
+function finish() {
+  state.inFlight = false;
+  if (state.changedAt !== null) send();
+}
+
+// Times the update once its frame is painted (the callback after the next animation frame).
+function record(changedAt, sent, answered, drawn, serverMs) {
+  requestAnimationFrame(() => setTimeout(() => {
+    const t = {
+      change_to_paint: performance.now() - changedAt,
+      request: answered - sent,
+      server: serverMs,
+      render: drawn - answered,
+    };
+    window.stictionTimings.push(t);
+    if (window.stictionTimings.length > TIMINGS_KEPT) window.stictionTimings.shift();
+    if (!state.inFlight) {
+      $("status").textContent = `shown ${t.change_to_paint.toFixed(0)} ms after the change${serverMs === null ? "" : ` (server ${serverMs.toFixed(1)} ms)`}`;
+    }
+  }, 0));
 }
 
 function showError(err) {
