@@ -5,6 +5,7 @@ use serde::Serialize;
 use stiction_design::LoopMode;
 use stiction_sim::Trace;
 use stiction_workbench::Scenario;
+use stiction_workbench::view::{self, ZoomOn, ZoomWindow};
 
 /// One structure's curves at the kept samples `k` (time `k T`), values as `f32` (plotting
 /// precision, short JSON). `output` is the controlled variable (position or speed), `error` the
@@ -42,91 +43,44 @@ pub struct Zoom {
     pub title: String,
 }
 
-/// The zoom window of a scenario from one of its traces (the reference is the same for all).
-pub fn zoom(sc: &Scenario, tr: &Trace) -> Zoom {
-    let n = tr.len();
-    let speed_ref = |k: usize| match sc.mode {
-        LoopMode::Speed => tr.reference[k],
-        LoopMode::Position if k + 1 < n => tr.reference[k + 1] - tr.reference[k],
-        LoopMode::Position => 0.0,
-    };
-    let mut last = 0.0f64;
-    let mut reversals = Vec::new();
-    for k in 0..n {
-        let x = speed_ref(k);
-        if x != 0.0 {
-            if last != 0.0 && x.signum() != last {
-                reversals.push(tr.t[k]);
-                if reversals.len() == 2 {
-                    break;
-                }
-            }
-            last = x.signum();
-        }
-    }
-    if let Some(&r0) = reversals.first() {
-        let span = reversals
-            .get(1)
-            .map_or(sc.duration - r0, |r1| r1 - r0)
-            .min(r0);
-        return Zoom {
-            t0: (r0 - 0.03 * span).max(0.0),
-            t1: (r0 + 0.12 * span).min(sc.duration),
-            title: format!("speed around the first reversal (t = {r0:.3} s)"),
-        };
-    }
-    let t1 = sc.window_start + 0.25 * (sc.duration - sc.window_start);
-    Zoom {
-        t0: sc.window_start,
-        t1,
-        title: format!(
-            "speed at the start of the steady-state window ({} s to {t1:.3} s)",
-            sc.window_start
+/// The zoom window of a scenario from one of its traces ([`ZoomWindow::of`], the rule of the
+/// command line's figures), with the range of its samples in `tr`.
+pub fn zoom(sc: &Scenario, tr: &Trace) -> (Zoom, (usize, usize)) {
+    let w = ZoomWindow::of(sc, tr);
+    let title = match w.on {
+        ZoomOn::Reversal { t } => format!("speed around the first reversal (t = {t:.3} s)"),
+        ZoomOn::SteadyState => format!(
+            "speed at the start of the steady-state window ({} s to {:.3} s)",
+            w.t0, w.t1
         ),
-    }
+    };
+    (
+        Zoom {
+            t0: w.t0,
+            t1: w.t1,
+            title,
+        },
+        w.samples(tr),
+    )
 }
 
 /// The samples of `lo..hi` kept for at most `points` per curve: all of them if they fit, else in
-/// each of `(points - 1) / 11` buckets the first sample and the minimum and maximum of each of
-/// the five plotted signals, and the last sample.
+/// each of `(points - 1) / (1 + 2 signals.len())` buckets the first sample and the minimum and
+/// maximum of each signal ([`view::push_extremes`]), and the last sample; increasing.
 pub fn keep(signals: &[&[f64]], lo: usize, hi: usize, points: usize) -> Vec<u32> {
     let n = hi.saturating_sub(lo);
     if n <= points {
         return (lo..hi).map(|k| k as u32).collect();
     }
-    let per_bucket = 1 + 2 * signals.len();
-    let buckets = ((points - 1) / per_bucket).max(1);
-    let mut out: Vec<u32> = Vec::with_capacity(points);
-    let mut picked: Vec<usize> = Vec::with_capacity(per_bucket);
-    for b in 0..buckets {
-        let a = lo + b * n / buckets;
-        let e = lo + (b + 1) * n / buckets;
-        if a >= e {
-            continue;
-        }
-        picked.clear();
-        picked.push(a);
-        for s in signals {
-            let (mut imin, mut imax) = (a, a);
-            for k in a..e {
-                if s[k] < s[imin] {
-                    imin = k;
-                }
-                if s[k] > s[imax] {
-                    imax = k;
-                }
-            }
-            picked.push(imin);
-            picked.push(imax);
-        }
-        picked.sort_unstable();
-        picked.dedup();
-        out.extend(picked.iter().map(|&k| k as u32));
+    let buckets = ((points - 1) / (1 + 2 * signals.len())).max(1);
+    let mut kept = Vec::with_capacity(points);
+    view::push_extremes(signals, lo, hi, buckets, &mut kept);
+    kept.sort_unstable();
+    kept.dedup();
+    if kept.last().is_none_or(|&k| k + 1 < hi) {
+        kept.push(hi - 1);
     }
-    if out.last().is_none_or(|&k| (k as usize) + 1 < hi) {
-        out.push((hi - 1) as u32);
-    }
-    out
+    kept.into_iter().map(|k| k as u32).collect()
 }
 
 /// A structure's curves over the samples `lo..hi`, at most `points` per curve.
@@ -169,14 +123,6 @@ pub fn curves(
         speed: at(&tr.speed),
         k,
     }
-}
-
-/// The samples of a trace inside `[t0, t1]`.
-pub fn window(tr: &Trace, t0: f64, t1: f64) -> (usize, usize) {
-    (
-        tr.t.partition_point(|&t| t < t0),
-        tr.t.partition_point(|&t| t <= t1),
-    )
 }
 
 #[cfg(test)]

@@ -173,8 +173,7 @@ impl Memory {
         let metrics = sc.checked_metrics(i, &run.trace)?;
         let r = StructureResult { run, metrics };
         let tr = &r.run.trace;
-        let zoom = traces::zoom(sc, tr);
-        let (lo, hi) = traces::window(tr, zoom.t0, zoom.t1);
+        let (zoom, (lo, hi)) = traces::zoom(sc, tr);
         let json = |lo, hi| {
             let c = traces::curves(&r.run.structure, sc, tr, lo, hi, points);
             // About 80 bytes per kept sample (an index and six f32 values): one allocation

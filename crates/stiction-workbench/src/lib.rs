@@ -20,6 +20,7 @@ pub mod scenario;
 pub mod study;
 pub mod sweep;
 pub mod units;
+pub mod view;
 
 pub use input::{Format, InputError, load, load_with_sources, parse, parse_as, schema};
 pub use metrics::{Metrics, MetricsConfig};
@@ -30,3 +31,4 @@ pub use run::{
 };
 pub use scenario::{Run, Scenario, ScenarioError, StructureSpec, slug};
 pub use units::{UnitSystem, Units};
+pub use view::{ZoomOn, ZoomWindow};

@@ -1,6 +1,6 @@
 //! Integration tests of stiction-workbench: the engine against the design crate's exact discrete
 //! loop, allocation in the stepping loop, the scenario format and its schema, plausibility ranges,
-//! physical units, lab records.
+//! physical units, lab records, what the figures show of a run.
 
 mod alloc;
 mod bounded;
@@ -14,6 +14,7 @@ mod ranges;
 mod records;
 mod schema;
 mod units;
+mod view;
 
 /// Largest absolute value.
 pub fn max_abs(v: &[f64]) -> f64 {

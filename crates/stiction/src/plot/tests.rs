@@ -394,15 +394,15 @@ fn reduce_keeps_every_buckets_extremes() {
     let r = reduce(&sc, &tr).unwrap();
     assert!(r.len() < n / 2 && r.len() > PLOT_SAMPLES / 4);
     assert_eq!(r.t.last(), tr.t.last());
-    let per = n.div_ceil(PLOT_SAMPLES / 4);
+    let buckets = PLOT_SAMPLES / 4;
     for (full, small) in [
         (&tr.position, &r.position),
         (&tr.speed, &r.speed),
         (&tr.torque_ref, &r.torque_ref),
         (&tr.friction, &r.friction),
     ] {
-        for a in (0..n).step_by(per) {
-            let b = (a + per).min(n);
+        for part in 0..buckets {
+            let (a, b) = (part * n / buckets, (part + 1) * n / buckets);
             let (t0, t1) = (tr.t[a], tr.t[b - 1]);
             let extremes = |v: &[f64]| {
                 v.iter()

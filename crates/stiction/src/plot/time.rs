@@ -6,6 +6,7 @@
 
 use stiction_design::LoopMode;
 use stiction_sim::Trace;
+use stiction_workbench::view::{self, ZoomOn, ZoomWindow};
 use stiction_workbench::{Scenario, ScenarioResult, StructureResult};
 
 use super::canvas::{self, FrameSpec, Overlay, Rect, TITLE_PX};
@@ -49,54 +50,19 @@ pub fn decimate(t: &[f64], v: &[f64], t0: f64, t1: f64, buckets: usize) -> Vec<(
     out
 }
 
-/// The zoom window of a scenario from one structure's trace (the reference is the same for all
-/// of them): around the first reversal of the speed reference if there is one, else the first
-/// quarter of the steady-state window of the metrics. With its description.
+/// The zoom window of a scenario from one structure's trace ([`ZoomWindow::of`]), with its
+/// description.
 pub fn zoom_of(sc: &Scenario, tr: &Trace) -> (f64, f64, String) {
-    let n = tr.len();
-    let v: Vec<f64> = match sc.mode {
-        LoopMode::Speed => tr.reference.clone(),
-        LoopMode::Position => (0..n)
-            .map(|k| {
-                if k + 1 < n {
-                    tr.reference[k + 1] - tr.reference[k]
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
-    };
-    let mut last = 0.0;
-    let mut revs = Vec::new();
-    for (k, &x) in v.iter().enumerate() {
-        if x != 0.0 {
-            if last != 0.0 && x.signum() != last {
-                revs.push(tr.t[k]);
-            }
-            last = x.signum();
-        }
-    }
-    if let Some(&tr0) = revs.first() {
-        // From just before the reversal to well after the end of the flat spot.
-        let span = revs
-            .get(1)
-            .map_or(sc.duration - tr0, |t1| t1 - tr0)
-            .min(tr0);
-        let a = (tr0 - 0.03 * span).max(0.0);
-        let b = (tr0 + 0.12 * span).min(sc.duration);
-        return (a, b, format!("at the first reversal (t = {tr0:.3} s)"));
-    }
-    // The first quarter of the steady-state window: a few stick-slip cycles, readable.
-    let b = sc.window_start + 0.25 * (sc.duration - sc.window_start);
-    (
-        sc.window_start,
-        b,
-        format!(
+    let w = ZoomWindow::of(sc, tr);
+    let desc = match w.on {
+        ZoomOn::Reversal { t } => format!("at the first reversal (t = {t:.3} s)"),
+        ZoomOn::SteadyState => format!(
             "at the start of the steady-state window ({} s to {} s)",
-            sc.window_start,
-            super::ticks::short(b)
+            w.t0,
+            super::ticks::short(w.t1)
         ),
-    )
+    };
+    (w.t0, w.t1, desc)
 }
 
 /// Runs up to this many samples are plotted from the full trace.
@@ -105,8 +71,9 @@ pub const PLOT_SAMPLES: usize = 40_000;
 /// A long trace reduced to what the figures show, so that a finished run need not be kept whole
 /// (the CSV is written from the full trace before): in each of [`PLOT_SAMPLES`]` / 4` buckets of
 /// the run, and of the zoom window, the first sample and the samples where a plotted signal
-/// (reference, position, speed, torque reference, friction) has its minimum or maximum. The
-/// min/max decimation of the figures then finds the same peaks. `None` for a short run.
+/// (reference, position, speed, torque reference, friction, error) has its minimum or maximum
+/// ([`view::push_extremes`]). The min/max decimation of the figures then finds the same peaks.
+/// `None` for a short run.
 pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
     let n = tr.len();
     if n <= PLOT_SAMPLES {
@@ -133,36 +100,16 @@ pub fn reduce(sc: &Scenario, tr: &Trace) -> Option<Trace> {
         &error,
     ];
     let mut keep = Vec::with_capacity(4 * PLOT_SAMPLES);
-    let mut pick = |lo: usize, hi: usize, series: &[&[f64]]| {
-        if hi <= lo {
-            return;
-        }
-        let per = (hi - lo).div_ceil(buckets).max(1);
-        let mut a = lo;
-        while a < hi {
-            let b = (a + per).min(hi);
-            keep.push(a);
-            for v in series {
-                let (mut kmin, mut kmax) = (a, a);
-                for k in a..b {
-                    if v[k] < v[kmin] {
-                        kmin = k;
-                    }
-                    if v[k] > v[kmax] {
-                        kmax = k;
-                    }
-                }
-                keep.push(kmin);
-                keep.push(kmax);
-            }
-            a = b;
-        }
-    };
-    pick(0, n, &series);
-    let (z0, z1, _) = zoom_of(sc, tr);
-    let lo = tr.t.partition_point(|&t| t < z0);
-    let hi = tr.t.partition_point(|&t| t <= z1);
-    pick(lo, hi, &[&tr.speed, &tr.position, &tr.reference]);
+    view::push_extremes(&series, 0, n, buckets, &mut keep);
+    let zoom = ZoomWindow::of(sc, tr);
+    let (lo, hi) = zoom.samples(tr);
+    view::push_extremes(
+        &[&tr.speed, &tr.position, &tr.reference],
+        lo,
+        hi,
+        buckets,
+        &mut keep,
+    );
     keep.push(n - 1);
     keep.sort_unstable();
     keep.dedup();
