@@ -277,6 +277,53 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         paint < 100.0,
         "the page updates {paint:.1} ms after a change (median), over the 100 ms target: {steps:?}"
     );
+    // A drag: 20 slider steps 5 ms apart (pointer events come about that fast). The changes
+    // made while a request is in flight go together when it answers: fewer answers than steps,
+    // and the address ends at the last step's value.
+    let seen = timings(&c).await.len();
+    c.execute(
+        "const s = document.querySelector(\"[data-key='drive.tm'] input[type=range]\");\
+         for (let i = 1; i <= 20; i++) setTimeout(() => { s.value = Number(s.value) - 1;\
+         s.dispatchEvent(new Event('input', { bubbles: true })); }, 5 * i);",
+        vec![],
+    )
+    .await
+    .unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    until(
+        "an idle page after the drag",
+        Duration::from_secs(30),
+        || settled_metrics(&c),
+    )
+    .await;
+    let all = timings(&c).await;
+    let drag: Vec<f64> = all[seen..]
+        .iter()
+        .map(|t| t["change_to_paint"].as_f64().unwrap())
+        .collect();
+    assert!(!drag.is_empty() && drag.len() < 20, "{drag:?}");
+    let number = c
+        .find(Locator::Css("[data-key='drive.tm'] input[type=number]"))
+        .await
+        .unwrap()
+        .prop("value")
+        .await
+        .unwrap()
+        .unwrap();
+    let url = c.current_url().await.unwrap();
+    assert!(
+        url.fragment()
+            .unwrap_or_default()
+            .contains(&format!("drive.tm={number}")),
+        "the address ends at the last value {number}: {url}"
+    );
+    eprintln!(
+        "a drag of 20 steps 5 ms apart on drive.tm: {} answers drawn, from a change to the \
+         painted frame {:.1} ms at most, the last {:.1} ms",
+        drag.len(),
+        drag.iter().copied().fold(0.0, f64::max),
+        drag.last().unwrap()
+    );
 
     // Add a friction feedforward to structure A from the page: the request succeeds, the
     // metrics change, the address carries the new table, its level slider moves it, and a
