@@ -408,6 +408,60 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         .unwrap();
     assert_eq!(value.as_deref(), Some("0.9"));
 
+    // An experiment record against its replay: the example axis's first run with the model it
+    // was made with. The three errors are shown, and the three measured-against-replayed plots.
+    let axis =
+        std::fs::canonicalize(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/axis")).unwrap();
+    for (input, file) in [
+        ("replay-experiment", "run1.toml"),
+        ("replay-record", "run1.csv"),
+        ("replay-model", "true-model.toml"),
+    ] {
+        c.find(Locator::Id(input))
+            .await
+            .unwrap()
+            .send_keys(&axis.join(file).display().to_string())
+            .await
+            .unwrap();
+    }
+    c.find(Locator::Id("replay-run"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let replay = until("the replay", Duration::from_secs(30), || {
+        let c = c.clone();
+        async move {
+            let t = c
+                .find(Locator::Id("replay-result"))
+                .await
+                .ok()?
+                .text()
+                .await
+                .ok()?;
+            t.contains("position error").then_some(t)
+        }
+    })
+    .await;
+    assert!(
+        replay.contains("speed error") && replay.contains("control error"),
+        "{replay}"
+    );
+    let plots = c
+        .find_all(Locator::Css("#replay-result svg"))
+        .await
+        .unwrap();
+    assert_eq!(plots.len(), 3);
+    for svg in plots {
+        let lines = svg.find_all(Locator::Css("polyline.curve")).await.unwrap();
+        assert_eq!(lines.len(), 2, "measured and replayed");
+        for l in lines {
+            let points = l.attr("points").await.unwrap().unwrap_or_default();
+            assert!(points.split(' ').count() > 100, "a curve is drawn");
+        }
+    }
+
     // Upload a scenario with a bad value: the server's message appears, its control is marked.
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
