@@ -277,46 +277,50 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         paint < 100.0,
         "the page updates {paint:.1} ms after a change (median), over the 100 ms target: {steps:?}"
     );
-    // A drag: 20 slider steps 5 ms apart (pointer events come about that fast). The changes
-    // made while a request is in flight go together when it answers: fewer answers than steps,
-    // and the address ends at the last step's value.
+    // Five steps in one event turn are one request: one answer drawn.
+    let step = "const s = document.querySelector(\"[data-key='drive.tm'] input[type=range]\");\
+                const step = () => { s.value = Number(s.value) - 1;\
+                s.dispatchEvent(new Event('input', { bubbles: true })); };";
     let seen = timings(&c).await.len();
     c.execute(
-        "const s = document.querySelector(\"[data-key='drive.tm'] input[type=range]\");\
-         for (let i = 1; i <= 20; i++) setTimeout(() => { s.value = Number(s.value) - 1;\
-         s.dispatchEvent(new Event('input', { bubbles: true })); }, 5 * i);",
+        &format!("{step} for (let i = 0; i < 5; i++) step();"),
         vec![],
     )
     .await
     .unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
     until(
+        "an idle page after five steps",
+        Duration::from_secs(30),
+        || settled_metrics(&c),
+    )
+    .await;
+    assert_eq!(timings(&c).await.len(), seen + 1, "one answer for one turn");
+
+    // A drag: 20 steps 5 ms apart (pointer events come about that fast). The changes made while
+    // a request is in flight go together when it answers, and the view the drag ends at is the
+    // view of its last value: the same tables as its address loaded afresh.
+    let seen = timings(&c).await.len();
+    c.execute(
+        &format!("{step} for (let i = 1; i <= 20; i++) setTimeout(step, 5 * i);"),
+        vec![],
+    )
+    .await
+    .unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let metrics_dragged = until(
         "an idle page after the drag",
         Duration::from_secs(30),
         || settled_metrics(&c),
     )
     .await;
+    let design_dragged = design_text(&c).await.unwrap();
     let all = timings(&c).await;
     let drag: Vec<f64> = all[seen..]
         .iter()
         .map(|t| t["change_to_paint"].as_f64().unwrap())
         .collect();
-    assert!(!drag.is_empty() && drag.len() < 20, "{drag:?}");
-    let number = c
-        .find(Locator::Css("[data-key='drive.tm'] input[type=number]"))
-        .await
-        .unwrap()
-        .prop("value")
-        .await
-        .unwrap()
-        .unwrap();
-    let url = c.current_url().await.unwrap();
-    assert!(
-        url.fragment()
-            .unwrap_or_default()
-            .contains(&format!("drive.tm={number}")),
-        "the address ends at the last value {number}: {url}"
-    );
+    assert!(!drag.is_empty() && drag.len() <= 20, "{drag:?}");
     eprintln!(
         "a drag of 20 steps 5 ms apart on drive.tm: {} answers drawn, from a change to the \
          painted frame {:.1} ms at most, the last {:.1} ms",
@@ -324,6 +328,20 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         drag.iter().copied().fold(0.0, f64::max),
         drag.last().unwrap()
     );
+    c.refresh().await.unwrap();
+    until(
+        "the drag's view after a reload",
+        Duration::from_secs(30),
+        || {
+            let c = c.clone();
+            let (want_m, want_d) = (metrics_dragged.clone(), design_dragged.clone());
+            async move {
+                let m = settled_metrics(&c).await.filter(|m| *m == want_m)?;
+                design_text(&c).await.filter(|d| *d == want_d).map(|_| m)
+            }
+        },
+    )
+    .await;
 
     // Add a friction feedforward to structure A from the page: the request succeeds, the
     // metrics change, the address carries the new table, its level slider moves it, and a
