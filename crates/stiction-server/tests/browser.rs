@@ -59,6 +59,34 @@ where
     }
 }
 
+/// The design table's text once it has the seven structures' rows; `None` before.
+async fn design_text(c: &fantoccini::Client) -> Option<String> {
+    let rows = c.find_all(Locator::Css("#design tbody tr")).await.ok()?;
+    if rows.len() != 7 {
+        return None;
+    }
+    text_of(c, "design").await
+}
+
+/// Reloads the page's address and waits (up to 30 s, named `what`) until it shows the same
+/// metrics, and the same design table where one is given.
+async fn reload_shows(c: &fantoccini::Client, what: &str, metrics: &str, design: Option<&str>) {
+    c.refresh().await.unwrap();
+    until(what, Duration::from_secs(30), || async {
+        settled_metrics(c).await.filter(|m| m == metrics)?;
+        match design {
+            Some(d) => design_text(c).await.filter(|t| t == d).map(|_| ()),
+            None => Some(()),
+        }
+    })
+    .await
+}
+
+/// The text of the element with id `id`; `None` while there is none.
+async fn text_of(c: &fantoccini::Client, id: &str) -> Option<String> {
+    c.find(Locator::Id(id)).await.ok()?.text().await.ok()
+}
+
 /// The headline metrics' text once the page is idle (no request in flight, the text the same
 /// twice in a row) and without an error shown; `None` while not.
 async fn settled_metrics(c: &fantoccini::Client) -> Option<String> {
@@ -80,19 +108,22 @@ async fn settled_metrics(c: &fantoccini::Client) -> Option<String> {
             .await
             .ok()?
             .is_some();
-        let text = c
-            .find(Locator::Id("metrics"))
-            .await
-            .ok()?
-            .text()
-            .await
-            .ok()?;
+        let text = text_of(c, "metrics").await?;
         (!busy && error_hidden && !text.is_empty()).then_some(text)
     };
     let first = read().await?;
     tokio::time::sleep(Duration::from_millis(300)).await;
     let second = read().await?;
     (first == second).then_some(second)
+}
+
+/// Runs `script` in the page, then waits (up to 30 s, named `what`) until the page is idle
+/// again; its settled metrics.
+async fn script_then_idle(c: &fantoccini::Client, script: &str, what: &str) -> String {
+    c.execute(script, vec![]).await.unwrap();
+    // The script's changes are under way before the page is asked whether it is idle.
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    until(what, Duration::from_secs(30), || settled_metrics(c)).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -156,21 +187,6 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         .await
         .unwrap();
     // Loaded: seven design rows and the plots drawn.
-    let design_text = |c: &fantoccini::Client| {
-        let c = c.clone();
-        async move {
-            let rows = c.find_all(Locator::Css("#design tbody tr")).await.ok()?;
-            if rows.len() != 7 {
-                return None;
-            }
-            c.find(Locator::Css("#design"))
-                .await
-                .ok()?
-                .text()
-                .await
-                .ok()
-        }
-    };
     let before = until("the design table", Duration::from_secs(30), || {
         design_text(&c)
     })
@@ -282,17 +298,10 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
                 const step = () => { s.value = Number(s.value) - 1;\
                 s.dispatchEvent(new Event('input', { bubbles: true })); };";
     let seen = timings(&c).await.len();
-    c.execute(
+    script_then_idle(
+        &c,
         &format!("{step} for (let i = 0; i < 5; i++) step();"),
-        vec![],
-    )
-    .await
-    .unwrap();
-    tokio::time::sleep(Duration::from_millis(400)).await;
-    until(
         "an idle page after five steps",
-        Duration::from_secs(30),
-        || settled_metrics(&c),
     )
     .await;
     assert_eq!(timings(&c).await.len(), seen + 1, "one answer for one turn");
@@ -301,17 +310,10 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
     // a request is in flight go together when it answers, and the view the drag ends at is the
     // view of its last value: the same tables as its address loaded afresh.
     let seen = timings(&c).await.len();
-    c.execute(
+    let metrics_dragged = script_then_idle(
+        &c,
         &format!("{step} for (let i = 1; i <= 20; i++) setTimeout(step, 5 * i);"),
-        vec![],
-    )
-    .await
-    .unwrap();
-    tokio::time::sleep(Duration::from_millis(400)).await;
-    let metrics_dragged = until(
         "an idle page after the drag",
-        Duration::from_secs(30),
-        || settled_metrics(&c),
     )
     .await;
     let design_dragged = design_text(&c).await.unwrap();
@@ -328,18 +330,11 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         drag.iter().copied().fold(0.0, f64::max),
         drag.last().unwrap()
     );
-    c.refresh().await.unwrap();
-    until(
+    reload_shows(
+        &c,
         "the drag's view after a reload",
-        Duration::from_secs(30),
-        || {
-            let c = c.clone();
-            let (want_m, want_d) = (metrics_dragged.clone(), design_dragged.clone());
-            async move {
-                let m = settled_metrics(&c).await.filter(|m| *m == want_m)?;
-                design_text(&c).await.filter(|d| *d == want_d).map(|_| m)
-            }
-        },
+        &metrics_dragged,
+        Some(&design_dragged),
     )
     .await;
 
@@ -404,17 +399,7 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
             .contains("structure.1.friction_feedforward.level=0.9"),
         "the level is in the address: {url}"
     );
-    c.refresh().await.unwrap();
-    until(
-        "the same metrics after a reload",
-        Duration::from_secs(30),
-        || {
-            let c = c.clone();
-            let want = metrics_level.clone();
-            async move { settled_metrics(&c).await.filter(|m| *m == want) }
-        },
-    )
-    .await;
+    reload_shows(&c, "the same metrics after a reload", &metrics_level, None).await;
     let value = c
         .find(Locator::Css(
             "[data-key='structure[1].friction_feedforward.level'] input[type=number]",
@@ -451,13 +436,7 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
     let replay = until("the replay", Duration::from_secs(30), || {
         let c = c.clone();
         async move {
-            let t = c
-                .find(Locator::Id("replay-result"))
-                .await
-                .ok()?
-                .text()
-                .await
-                .ok()?;
+            let t = text_of(&c, "replay-result").await?;
             t.contains("position error").then_some(t)
         }
     })
