@@ -82,6 +82,15 @@ async fn reload_shows(c: &fantoccini::Client, what: &str, metrics: &str, design:
     .await
 }
 
+/// The page's record of its updates (`window.stictionTimings`), oldest first.
+async fn timings(c: &fantoccini::Client) -> Vec<Value> {
+    let v = c
+        .execute("return window.stictionTimings;", vec![])
+        .await
+        .unwrap();
+    v.as_array().cloned().unwrap_or_default()
+}
+
 /// The text of the element with id `id`; `None` while there is none.
 async fn text_of(c: &fantoccini::Client, id: &str) -> Option<String> {
     c.find(Locator::Id(id)).await.ok()?.text().await.ok()
@@ -253,38 +262,27 @@ async fn page_follows_a_slider_and_shows_upload_errors_in_headless_chromium() {
         settled_metrics(&c)
     })
     .await;
-    let timings = |c: &fantoccini::Client| {
-        let c = c.clone();
-        async move {
-            let v = c
-                .execute("return window.stictionTimings;", vec![])
-                .await
-                .unwrap();
-            v.as_array().cloned().unwrap_or_default()
-        }
-    };
     const STEPS: usize = 15;
     for _ in 0..STEPS {
         let seen = timings(&c).await.len();
         slider.send_keys(&Key::Right.to_string()).await.unwrap();
-        until("the step's update", Duration::from_secs(10), || {
-            let c = c.clone();
-            async move { (timings(&c).await.len() > seen).then_some(()) }
+        until("the step's update", Duration::from_secs(10), || async {
+            (timings(&c).await.len() > seen).then_some(())
         })
         .await;
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let all = timings(&c).await;
     let steps = &all[all.len() - STEPS..];
-    let median = |field: &str| {
+    let median_and_max = |field: &str| {
         let mut v: Vec<f64> = steps.iter().map(|t| t[field].as_f64().unwrap()).collect();
         v.sort_by(f64::total_cmp);
         (v[STEPS / 2], v[STEPS - 1])
     };
-    let (paint, paint_max) = median("change_to_paint");
-    let (request, _) = median("request");
-    let (server, _) = median("server");
-    let (render, _) = median("render");
+    let (paint, paint_max) = median_and_max("change_to_paint");
+    let (request, _) = median_and_max("request");
+    let (server, _) = median_and_max("server");
+    let (render, _) = median_and_max("render");
     eprintln!(
         "page update after one drive.tm step ({STEPS} steps): median {paint:.1} ms (slowest \
          {paint_max:.1} ms); request {request:.1} ms, server {server:.1} ms, drawing {render:.1} ms"

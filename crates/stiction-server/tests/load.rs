@@ -1,8 +1,8 @@
 //! A bounded load test on loopback: a server on port 0 in this process, 32 clients sending slider
 //! changes (`POST /api/simulate` of low-speed.toml, a new friction value each time, so every run
-//! is redone) for 10 s (`STICTION_LOAD_SECONDS` sets another length, up to 60 s). Every answer
-//! is 200 or the documented 503 (busy); the latency percentiles, the 503 count and the resident
-//! memory before and after are printed (`--nocapture`).
+//! is redone) for 10 s (`STICTION_LOAD_SECONDS` sets another length in (0, 60] s, other values
+//! refused). Every answer is 200 or the documented 503 (busy); the latency percentiles, the 503
+//! count and the resident memory before and after are printed (`--nocapture`).
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::Arc;
@@ -37,11 +37,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn thirty_two_clients_get_answers_or_documented_503s() {
-    let seconds: f64 = std::env::var("STICTION_LOAD_SECONDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .filter(|s: &f64| *s > 0.0 && *s <= 60.0)
-        .unwrap_or(10.0);
+    let seconds: f64 = match std::env::var("STICTION_LOAD_SECONDS") {
+        Err(_) => 10.0,
+        Ok(s) => s
+            .parse()
+            .ok()
+            .filter(|s: &f64| *s > 0.0 && *s <= 60.0)
+            .unwrap_or_else(|| panic!("STICTION_LOAD_SECONDS must be in (0, 60] s, got {s:?}")),
+    };
     let server = Server::bind(IpAddr::V4(Ipv4Addr::LOCALHOST), 0, Limits::default())
         .await
         .expect("a loopback port");

@@ -12,7 +12,7 @@ use crate::Scenario;
 pub struct ZoomWindow {
     /// Start, s.
     pub t0: f64,
-    /// End, s (`t0 < t1 <= duration`).
+    /// End, s (`t0 <= t1 <= duration`; equal only for a reversal at the run's last sample).
     pub t1: f64,
     /// What the window shows.
     pub on: ZoomOn,
@@ -92,11 +92,11 @@ impl ZoomWindow {
 }
 
 /// Pushes onto `keep`, for each of `buckets` parts of the samples `lo..hi` (as equal as whole
-/// samples allow: part `b` starts at `lo + b (hi - lo) / buckets`; at most `hi - lo` parts), its first sample and the
-/// samples where each of `signals` has its minimum and its maximum in it (the first of equal
-/// values). Unsorted and with repeats: the caller sorts and deduplicates once. A plot of the kept
-/// samples has the same extremes as the full signals in every part; `1 + 2 signals.len()` samples
-/// per part at most.
+/// samples allow: part `b` starts at `lo + b (hi - lo) / buckets`; at most `hi - lo` parts), its
+/// first sample and the samples where each of `signals` has its minimum and its maximum in it
+/// (the first of equal values). Unsorted and with repeats: the caller sorts and deduplicates
+/// once. A plot of the kept samples has the same extremes as the full signals in every part;
+/// `1 + 2 signals.len()` samples per part at most.
 ///
 /// Every signal must hold at least `hi` samples. Nothing is pushed for an empty range or for
 /// `buckets == 0`.
